@@ -1,0 +1,161 @@
+"""The MEDUSA homing loop (plant + homing law + power model), written once.
+
+`make_simulator(law, jit)` composes the component models into one function that runs a closed
+loop from t = 0 to T_f and accumulates the costs of eqs. 20-21 and the times to reach. The very
+same function is the plain-Python reference (jit = identity, floats), the numpy-vectorised path
+(identity, arrays of N trajectories) and, compiled by numba, the body of the batch engine.
+
+Per step i (t_i = i dT), as in the papers' discrete-time equations:
+  a_i = g(chi_i)                        controller (eq. 26 or 36)
+  P_i = P(u_i, r_i, a_i)                power model (eq. 27)
+  chi_{i+1} = chi_i + dT f(chi_i, a_i)  plant (eq. 18)
+  J_ISE += |X_r - X_i|^2 dT, J_E += P_i dT, i = 0 .. n-1 (MODEL-NOTES, paper 1, item 4)
+"""
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from fmus.medusa_plant.model import (
+    FAILED_NONE,
+    FAILED_PORT,
+    FAILED_STARBOARD,
+    applied_commands,
+    step,
+    thruster_alive,
+)
+from fmus.thruster_power.model import vehicle_power
+
+# columns of a recorded trajectory
+TRAJECTORY_COLUMNS = ("time", "x", "y", "psi", "u", "v", "r", "a_port", "a_starboard", "P", "E")
+
+
+class HomingSetup(NamedTuple):
+    """Everything about a homing run that is not the vehicle, the power model or the law."""
+
+    x_r: float = 0.0  # m, recovery point
+    y_r: float = 0.0  # m
+    dT: float = 0.1  # s, sampling period (paper 1 Table 2)
+    n_steps: int = 16000  # n = T_f / dT
+    substeps: int = 1  # Euler sub-steps of the plant per dT
+    failed_thruster: int = FAILED_STARBOARD  # 1 starboard (the paper's case), 2 port
+    fault_time: float = 0.0  # s, the thruster fails from this time on
+    current_x: float = 0.0  # m/s, constant current in {I}
+    current_y: float = 0.0  # m/s
+    R_f: float = 5.0  # m, radius of the recovery neighbourhood Omega_r (eq. 15)
+
+
+def validate_setup(setup, plant, lam=None):
+    """Raise ValueError naming the first bad parameter."""
+    _finite("dT", setup.dT)
+    if not setup.dT > 0:
+        raise ValueError(f"dT must be > 0, got {setup.dT}")
+    if int(setup.n_steps) != setup.n_steps or setup.n_steps < 1:
+        raise ValueError(f"n_steps (T_f / dT) must be a positive integer, got {setup.n_steps}")
+    if int(setup.substeps) != setup.substeps or setup.substeps < 1:
+        raise ValueError(f"substeps must be a positive integer, got {setup.substeps}")
+    if setup.failed_thruster not in (FAILED_NONE, FAILED_STARBOARD, FAILED_PORT):
+        raise ValueError(f"failed_thruster must be 0 (none), 1 (starboard) or 2 (port), got {setup.failed_thruster}")
+    for name in ("x_r", "y_r", "fault_time", "current_x", "current_y"):
+        _finite(name, getattr(setup, name))
+    _finite("R_f", setup.R_f)
+    if not setup.R_f > 0:
+        raise ValueError(f"R_f must be > 0, got {setup.R_f}")
+    for name, value in plant._asdict().items():
+        _finite(name, value)
+    if plant.a_min > plant.a_max:
+        raise ValueError(f"a_min ({plant.a_min}) must not exceed a_max ({plant.a_max})")
+    if lam is not None and not 0.0 <= lam <= 1.0:
+        raise ValueError(f"lambda must lie in [0, 1], got {lam}")
+
+
+def validate_initial_state(ic):
+    """Raise ValueError if an initial state is not 6 finite numbers per trajectory."""
+    ic = np.asarray(ic, dtype=float)
+    if ic.shape[-1] != 6:
+        raise ValueError(f"initial state must have 6 entries (x, y, psi, u, v, r), got shape {ic.shape}")
+    if not np.all(np.isfinite(ic)):
+        raise ValueError(f"initial state must be finite, got {ic.tolist()}")
+    return ic
+
+
+def _finite(name, value):
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value}")
+
+
+def identity(fn):
+    return fn
+
+
+def make_simulator(law, jit=identity):
+    """simulate(ic, coeffs, setup, plant, power, trajectory) -> (J_ISE, J_E, i_first, i_stay).
+
+    `law(x, y, psi, coeffs, x_r, y_r, a_min, a_max, failed_thruster) -> (a_port, a_starboard)`.
+    `ic` holds (x, y, psi, u, v, r); each entry a float or an array of N trajectories.
+    i_first is the first sample index inside R_f (-1: never), i_stay the index from which the
+    vehicle stays inside until T_f (n + 1: not inside at T_f). If `trajectory` has rows, row i
+    receives TRAJECTORY_COLUMNS at t_i (n + 1 rows).
+    """
+
+    @jit
+    def simulate(ic, coeffs, setup, plant, power, trajectory):
+        state = (ic[0], ic[1], ic[2], ic[3], ic[4], ic[5])
+        dT = setup.dT
+        R_f2 = setup.R_f * setup.R_f
+        zero = 0.0 * ic[0]
+        J_ISE = zero
+        J_E = zero
+        i_first = zero - 1.0
+        i_out = zero - 1.0  # last sample index outside R_f
+        record = trajectory.shape[0] > 0
+        for i in range(setup.n_steps + 1):
+            x, y, psi, u, v, r = state
+            t = i * dT
+            dx = x - setup.x_r
+            dy = y - setup.y_r
+            d2 = dx * dx + dy * dy
+            i_first = i_first + ((i_first < 0.0) & (d2 < R_f2)) * (i + 1.0)
+            i_out = i_out + (d2 >= R_f2) * (i - i_out)
+            a_port, a_stbd = law(
+                x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.failed_thruster
+            )
+            a_p, a_s = applied_commands(a_port, a_stbd, setup.failed_thruster, setup.fault_time, t, plant)
+            P = vehicle_power(
+                a_p,
+                a_s,
+                u,
+                r,
+                thruster_alive(setup.failed_thruster, FAILED_PORT, setup.fault_time, t),
+                thruster_alive(setup.failed_thruster, FAILED_STARBOARD, setup.fault_time, t),
+                power,
+            )
+            if record:
+                trajectory[i, 0] = t
+                for k in range(6):
+                    trajectory[i, 1 + k] = state[k]
+                trajectory[i, 7] = a_p
+                trajectory[i, 8] = a_s
+                trajectory[i, 9] = P
+                trajectory[i, 10] = J_E
+            if i == setup.n_steps:
+                break
+            J_ISE = J_ISE + d2 * dT  # eq. 20
+            J_E = J_E + P * dT  # eq. 21
+            state = step(
+                state,
+                a_port,
+                a_stbd,
+                t,
+                dT,
+                setup.substeps,
+                setup.failed_thruster,
+                setup.fault_time,
+                setup.current_x,
+                setup.current_y,
+                plant,
+            )
+        return J_ISE, J_E, i_first, i_out + 1.0
+
+    return simulate

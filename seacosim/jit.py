@@ -1,0 +1,15 @@
+"""Let numba compile the model functions without making numba a run-time need.
+
+A model function marked ``@jitable`` stays a plain Python function (the FMUs and the
+reference path call it as such, with floats or numpy arrays); when numba is installed
+it is also registered so that jitted code calling it compiles it inline. This is how
+the batch engine reuses each equation instead of writing it a second time.
+"""
+
+try:
+    from numba.extending import register_jitable as jitable
+except ImportError:  # an FMU host without numba: the functions run as plain Python
+    def jitable(fn):
+        return fn
+
+__all__ = ["jitable"]
