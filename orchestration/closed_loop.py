@@ -25,7 +25,7 @@ from fmus.medusa_plant.model import (
     step,
     thruster_alive,
 )
-from fmus.thruster_power.model import vehicle_power
+from fmus.thruster_power.model import blade_angle_terms, vehicle_power
 
 # columns of a recorded trajectory
 TRAJECTORY_COLUMNS = ("time", "x", "y", "psi", "u", "v", "r", "a_port", "a_starboard", "P", "E")
@@ -89,73 +89,89 @@ def identity(fn):
     return fn
 
 
+def make_loop_step(law, jit=identity):
+    """loop_step(i, state, costs, coeffs, setup, plant, power, angles) -> (state, costs, signals).
+
+    One sampling period t_i -> t_{i+1} of one trajectory (floats) or of N (arrays).
+    `law(x, y, psi, coeffs, x_r, y_r, a_min, a_max, failed_thruster) -> (a_port, a_starboard)`.
+    costs = (J_ISE, J_E, i_first, i_out): i_first is the first sample index inside R_f
+    (-1: never), i_out the last one outside (-1: never). The costs take sample i only for
+    i < n (eqs. 20-21); the reach bookkeeping also takes sample n. signals = (a_p, a_s, P).
+    `angles` is `blade_angle_terms(power)`.
+    """
+
+    @jit
+    def loop_step(i, state, costs, coeffs, setup, plant, power, angles):
+        x, y, psi, u, v, r = state
+        J_ISE, J_E, i_first, i_out = costs
+        t = i * setup.dT
+        dx = x - setup.x_r
+        dy = y - setup.y_r
+        d2 = dx * dx + dy * dy
+        R_f2 = setup.R_f * setup.R_f
+        i_first = i_first + ((i_first < 0.0) & (d2 < R_f2)) * (i + 1.0)
+        i_out = i_out + (d2 >= R_f2) * (i - i_out)
+        a_port, a_stbd = law(x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.failed_thruster)
+        a_p, a_s = applied_commands(a_port, a_stbd, setup.failed_thruster, setup.fault_time, t, plant)
+        P = vehicle_power(
+            a_p,
+            a_s,
+            u,
+            r,
+            thruster_alive(setup.failed_thruster, FAILED_PORT, setup.fault_time, t),
+            thruster_alive(setup.failed_thruster, FAILED_STARBOARD, setup.fault_time, t),
+            power,
+            angles,
+        )
+        counts = i < setup.n_steps
+        J_ISE = J_ISE + counts * d2 * setup.dT  # eq. 20
+        J_E = J_E + counts * P * setup.dT  # eq. 21
+        state = step(
+            state,
+            a_port,
+            a_stbd,
+            t,
+            setup.dT,
+            setup.substeps,
+            setup.failed_thruster,
+            setup.fault_time,
+            setup.current_x,
+            setup.current_y,
+            plant,
+        )
+        return state, (J_ISE, J_E, i_first, i_out), (a_p, a_s, P)
+
+    return loop_step
+
+
 def make_simulator(law, jit=identity):
     """simulate(ic, coeffs, setup, plant, power, trajectory) -> (J_ISE, J_E, i_first, i_stay).
 
-    `law(x, y, psi, coeffs, x_r, y_r, a_min, a_max, failed_thruster) -> (a_port, a_starboard)`.
-    `ic` holds (x, y, psi, u, v, r); each entry a float or an array of N trajectories.
-    i_first is the first sample index inside R_f (-1: never), i_stay the index from which the
-    vehicle stays inside until T_f (n + 1: not inside at T_f). If `trajectory` has rows, row i
-    receives TRAJECTORY_COLUMNS at t_i (n + 1 rows).
+    The whole run of `make_loop_step`'s loop from t_0 to t_n = T_f. `ic` holds
+    (x, y, psi, u, v, r), each a float or an array of N trajectories. i_stay is the sample
+    index from which the vehicle stays inside R_f until T_f (n + 1: outside at T_f). If
+    `trajectory` has rows, row i receives TRAJECTORY_COLUMNS at t_i (n + 1 rows).
     """
+    loop_step = make_loop_step(law, jit)
 
     @jit
     def simulate(ic, coeffs, setup, plant, power, trajectory):
         state = (ic[0], ic[1], ic[2], ic[3], ic[4], ic[5])
-        dT = setup.dT
-        R_f2 = setup.R_f * setup.R_f
         zero = 0.0 * ic[0]
-        J_ISE = zero
-        J_E = zero
-        i_first = zero - 1.0
-        i_out = zero - 1.0  # last sample index outside R_f
+        costs = (zero, zero, zero - 1.0, zero - 1.0)
+        angles = blade_angle_terms(power)
         record = trajectory.shape[0] > 0
         for i in range(setup.n_steps + 1):
-            x, y, psi, u, v, r = state
-            t = i * dT
-            dx = x - setup.x_r
-            dy = y - setup.y_r
-            d2 = dx * dx + dy * dy
-            i_first = i_first + ((i_first < 0.0) & (d2 < R_f2)) * (i + 1.0)
-            i_out = i_out + (d2 >= R_f2) * (i - i_out)
-            a_port, a_stbd = law(
-                x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.failed_thruster
-            )
-            a_p, a_s = applied_commands(a_port, a_stbd, setup.failed_thruster, setup.fault_time, t, plant)
-            P = vehicle_power(
-                a_p,
-                a_s,
-                u,
-                r,
-                thruster_alive(setup.failed_thruster, FAILED_PORT, setup.fault_time, t),
-                thruster_alive(setup.failed_thruster, FAILED_STARBOARD, setup.fault_time, t),
-                power,
-            )
+            previous, E = state, costs[1]
+            state, costs, signals = loop_step(i, state, costs, coeffs, setup, plant, power, angles)
             if record:
-                trajectory[i, 0] = t
+                trajectory[i, 0] = i * setup.dT
                 for k in range(6):
-                    trajectory[i, 1 + k] = state[k]
-                trajectory[i, 7] = a_p
-                trajectory[i, 8] = a_s
-                trajectory[i, 9] = P
-                trajectory[i, 10] = J_E
-            if i == setup.n_steps:
-                break
-            J_ISE = J_ISE + d2 * dT  # eq. 20
-            J_E = J_E + P * dT  # eq. 21
-            state = step(
-                state,
-                a_port,
-                a_stbd,
-                t,
-                dT,
-                setup.substeps,
-                setup.failed_thruster,
-                setup.fault_time,
-                setup.current_x,
-                setup.current_y,
-                plant,
-            )
+                    trajectory[i, 1 + k] = previous[k]
+                for k in range(3):
+                    trajectory[i, 7 + k] = signals[k]
+                trajectory[i, 10] = E
+        J_ISE, J_E, i_first, i_out = costs
         return J_ISE, J_E, i_first, i_out + 1.0
 
     return simulate

@@ -7,7 +7,12 @@ the batch engine reuses each equation instead of writing it a second time.
 """
 
 try:
-    from numba.extending import register_jitable as jitable
+    from numba.extending import register_jitable
+
+    def jitable(fn):
+        # inlined at numba IR level so that LLVM sees one loop body and hoists the
+        # parameter-only terms out of it
+        return register_jitable(inline="always")(fn)
 except ImportError:  # an FMU host without numba: the functions run as plain Python
     def jitable(fn):
         return fn

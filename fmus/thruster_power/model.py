@@ -49,8 +49,20 @@ def propeller_speed(a, n_max):
 
 
 @jitable
-def motor_current(a, u, r, l_y, p):
-    """Motor current I (A) of a thruster at lateral position l_y (m), eqs. 28-34."""
+def blade_angle_terms(p):
+    """sin and cos of 2 (zeta_p - o_L) and 2 (zeta_p - o_D): parameters only, computed once per run."""
+    zeta_p = np.arctan(p.k2 / np.pi)  # eq. 34 (pitch angle)
+    A_L = 2.0 * (zeta_p - p.o_L)
+    A_D = 2.0 * (zeta_p - p.o_D)
+    return np.sin(A_L), np.cos(A_L), np.sin(A_D), np.cos(A_D)
+
+
+@jitable
+def motor_current(a, u, r, l_y, p, angles):
+    """Motor current I (A) of a thruster at lateral position l_y (m), eqs. 28-34.
+
+    `angles` is blade_angle_terms(p).
+    """
     n, w = propeller_speed(a, p.n_max)
     R_p = 0.5 * p.d_p
     v_a = u - l_y * r  # advance velocity
@@ -63,12 +75,10 @@ def motor_current(a, u, r, l_y, p):
     cos_b = (v_p + (v_abs == 0.0)) / safe
     sin_2b = 2.0 * sin_b * cos_b
     cos_2b = cos_b * cos_b - sin_b * sin_b
-    zeta_p = np.arctan(p.k2 / np.pi)  # eq. 34 (pitch angle)
     # gamma_p = zeta_p - beta_p (eq. 33); 2 (gamma_p - o) = A - 2 beta_p with A = 2 (zeta_p - o)
-    A_L = 2.0 * (zeta_p - p.o_L)
-    A_D = 2.0 * (zeta_p - p.o_D)
-    C_L = p.C_L_max * (np.sin(A_L) * cos_2b - np.cos(A_L) * sin_2b)  # eq. 31
-    cos_D = np.cos(A_D) * cos_2b + np.sin(A_D) * sin_2b
+    sin_AL, cos_AL, sin_AD, cos_AD = angles
+    C_L = p.C_L_max * (sin_AL * cos_2b - cos_AL * sin_2b)  # eq. 31
+    cos_D = cos_AD * cos_2b + sin_AD * sin_2b
     C_D = (p.C_D_max - p.C_D_min) * (1.0 - cos_D) / 2.0 + p.C_D_min  # eq. 32
     C_Q = (-p.k1 / 2.0) * (-C_L * sin_b - C_D * cos_b)  # eq. 30
     Q = p.rho / 2.0 * C_Q * v2 * np.pi * R_p * R_p * p.d_p  # eq. 29
@@ -76,19 +86,24 @@ def motor_current(a, u, r, l_y, p):
 
 
 @jitable
-def thruster_power(a, u, r, l_y, p):
+def thruster_power(a, u, r, l_y, p, angles):
     """Electrical power (W) drawn by one thruster, eq. 27 corrected, without the hotel load."""
     n, w = propeller_speed(a, p.n_max)
-    current = motor_current(a, u, r, l_y, p)
+    current = motor_current(a, u, r, l_y, p, angles)
     return p.R_a * current * current + p.K_e * n * current
 
 
 @jitable
-def vehicle_power(a_p, a_s, u, r, alive_p, alive_s, p):
+def vehicle_power(a_p, a_s, u, r, alive_p, alive_s, p, angles):
     """Instantaneous electrical power P (W) of the vehicle: eq. 27 for each working stern
-    thruster (portside at +l_y, starboard at -l_y) plus the hotel power P_p once."""
-    return (
-        p.P_p
-        + alive_p * thruster_power(a_p, u, r, p.l_y, p)
-        + alive_s * thruster_power(a_s, u, r, -p.l_y, p)
-    )
+    thruster (portside at +l_y, starboard at -l_y) plus the hotel power P_p once.
+
+    alive_p and alive_s are scalars (a thruster fails for all trajectories at once), so a
+    failed thruster's L-model is not evaluated at all.
+    """
+    P = p.P_p + 0.0 * u
+    if alive_p:
+        P = P + thruster_power(a_p, u, r, p.l_y, p, angles)
+    if alive_s:
+        P = P + thruster_power(a_s, u, r, -p.l_y, p, angles)
+    return P
