@@ -29,49 +29,55 @@ LAWS = {"fourier": (fourier_law, N_COEFFICIENTS), "switching": (switching_law, l
 BLOCK = 8
 
 
+def _column_getter(n):
+    """njit'd (a, j) -> (a[0, j], ..., a[n-1, j]): a law's coefficients as a fixed-length tuple,
+    without creating an array view (which would cost reference counting in the inner loop)."""
+    items = ", ".join(f"a[{k}, j]" for k in range(n))
+    namespace = {}
+    exec(f"def column(a, j):\n    return ({items},)", namespace)
+    return numba.njit(inline="always")(namespace["column"])
+
+
 @lru_cache(maxsize=None)
-def compiled_kernel(law_name):
-    """The numba kernel for one law, compiled on first use."""
+def compiled_kernel(law_name, substeps):
+    """The numba kernel for one law and one number of plant sub-steps, compiled on first use.
+
+    substeps is a compile-time constant so that the inner loop over a block has no loop of
+    unknown length inside and LLVM can vectorise it across trajectories.
+    """
     law, n_coeffs = LAWS[law_name]
     loop_step = make_loop_step(law, jit=numba.njit(error_model="numpy", inline="always"))
+    column = _column_getter(n_coeffs)
 
     @numba.njit(error_model="numpy")
     def run_block(ic, coeffs, setup, plant, power, out):
-        """All n + 1 samples of up to BLOCK trajectories; out[j] = J_ISE, J_E, i_first, i_stay."""
-        m = ic.shape[0]
+        """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
+        setup = HomingSetup(*(setup[:4] + (substeps,) + setup[5:]))
         angles = blade_angle_terms(power)
-        state = np.empty((BLOCK, 6))
-        costs = np.zeros((BLOCK, 4))
-        state[:m] = ic
-        costs[:, 2:] = -1.0
+        state = ic.copy()
+        costs = np.zeros((4, BLOCK))
+        costs[2:] = -1.0
         for i in range(setup.n_steps + 1):
-            for j in range(m):
-                # a tuple, not an array view: fixed length lets LLVM unroll the harmonics
-                theta = to_fixed_tuple(coeffs[j], n_coeffs)
+            for j in range(BLOCK):
                 s, c, _ = loop_step(
                     i,
-                    (state[j, 0], state[j, 1], state[j, 2], state[j, 3], state[j, 4], state[j, 5]),
-                    (costs[j, 0], costs[j, 1], costs[j, 2], costs[j, 3]),
-                    theta,
+                    (state[0, j], state[1, j], state[2, j], state[3, j], state[4, j], state[5, j]),
+                    (costs[0, j], costs[1, j], costs[2, j], costs[3, j]),
+                    column(coeffs, j),
                     setup,
                     plant,
                     power,
                     angles,
                 )
-                for k in range(6):
-                    state[j, k] = s[k]
-                for k in range(4):
-                    costs[j, k] = c[k]
-        out[:, :3] = costs[:m, :3]
-        out[:, 3] = costs[:m, 3] + 1.0
+                state[0, j], state[1, j], state[2, j], state[3, j], state[4, j], state[5, j] = s
+                costs[0, j], costs[1, j], costs[2, j], costs[3, j] = c
+        out[:3] = costs[:3]
+        out[3] = costs[3] + 1.0
 
     @numba.njit(parallel=True)
     def kernel(ic, coeffs, setup, plant, power, out):
-        n = ic.shape[0]
-        for b in numba.prange((n + BLOCK - 1) // BLOCK):
-            lo = b * BLOCK
-            hi = min(n, lo + BLOCK)
-            run_block(ic[lo:hi], coeffs[lo:hi], setup, plant, power, out[lo:hi])
+        for b in numba.prange(ic.shape[0]):
+            run_block(ic[b], coeffs[b], setup, plant, power, out[b])
 
     return kernel
 
@@ -93,11 +99,19 @@ def simulate_batch(law, ic, coeffs, setup=HomingSetup(), plant=MedusaParams(), p
     if coeffs.shape[1] != LAWS[law][1]:
         raise ValueError(f"the {law} law takes {LAWS[law][1]} coefficients, got {coeffs.shape[1]}")
     n = max(ic.shape[0], coeffs.shape[0])
-    ic = np.ascontiguousarray(np.broadcast_to(ic, (n, 6)))
-    coeffs = np.ascontiguousarray(np.broadcast_to(coeffs, (n, coeffs.shape[1])))
-    out = np.empty((n, 4))
-    compiled_kernel(law)(ic, coeffs, typed(setup), typed(plant), typed(power), out)
-    return out
+    out = np.empty((-(-n // BLOCK), 4, BLOCK))
+    compiled_kernel(law, int(setup.substeps))(
+        _blocks(ic, n), _blocks(coeffs, n), typed(setup), typed(plant), typed(power), out
+    )
+    return out.transpose(0, 2, 1).reshape(-1, 4)[:n]
+
+
+def _blocks(rows, n):
+    """(n, k) rows, broadcast and padded with copies of the last, as (n_blocks, k, BLOCK)."""
+    rows = np.broadcast_to(rows, (n, rows.shape[1]))
+    n_blocks = -(-n // BLOCK)
+    padded = np.concatenate([rows, np.repeat(rows[-1:], n_blocks * BLOCK - n, axis=0)])
+    return np.ascontiguousarray(padded.reshape(n_blocks, BLOCK, -1).transpose(0, 2, 1))
 
 
 def typed(params):

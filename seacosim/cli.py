@@ -1,0 +1,104 @@
+"""The `seacosim` command line."""
+
+import argparse
+import json
+import sys
+
+from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD, MedusaParams
+from orchestration.closed_loop import HomingSetup
+
+FAILED = {"starboard": FAILED_STARBOARD, "port": FAILED_PORT}
+
+
+def setup_from_args(args):
+    """HomingSetup from --dt/--tf/... ; ValueError naming the bad option."""
+    if not args.dt > 0:
+        raise ValueError(f"dT (--dt) must be > 0, got {args.dt}")
+    n_steps = round(args.tf / args.dt)
+    if n_steps < 1 or abs(n_steps * args.dt - args.tf) > 1e-9 * max(1.0, args.tf):
+        raise ValueError(f"T_f (--tf {args.tf}) must be a positive multiple of dT (--dt {args.dt})")
+    return HomingSetup(
+        dT=args.dt,
+        n_steps=n_steps,
+        substeps=args.substeps,
+        failed_thruster=FAILED[args.failed],
+        fault_time=args.fault_time,
+        current_x=args.current_x,
+        current_y=args.current_y,
+        R_f=args.R_f,
+    )
+
+
+def cmd_simulate(args):
+    from orchestration.batch import simulate_batch
+    from orchestration.homing import law_coefficients, parse_initial_condition, simulate_one, summary
+
+    setup = setup_from_args(args)
+    plant = MedusaParams(a_min=args.a_min, a_max=args.a_max)
+    ic = parse_initial_condition(args.ic)
+    coeffs = law_coefficients(args.law, args.lam)
+    if args.engine == "batch":
+        costs = simulate_batch(args.law, ic, coeffs, setup, plant)[0]
+    else:
+        costs, _ = simulate_one(args.law, ic, coeffs, setup, plant, record=False)
+    result = summary(costs, setup, args.lam)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"law {args.law}" + (f", lambda {args.lam:g}" if args.lam is not None else "") + f", chi0 {ic}")
+        for key in ("J_ISE", "J_E", "J_Tot"):
+            if result[key] is not None:
+                print(f"  {key:6s} {result[key]:.6g}")
+        for key, what in (("t_first", "first entry"), ("t_stay", "entry to stay")):
+            value = "never" if result[key] is None else f"{result[key]:.1f} s"
+            print(f"  {key:6s} {value} ({what}, R_f = {setup.R_f:g} m)")
+    return 0
+
+
+def cmd_demo(args):
+    from orchestration.demo import run_demo
+
+    run_demo(args.output)
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="seacosim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="one MEDUSA homing run from an initial condition")
+    sim.add_argument("--law", choices=("fourier", "switching"), required=True)
+    sim.add_argument("--lambda", dest="lam", type=float, help="weighting factor: Table B.8 row (fourier); J_Tot weight")
+    sim.add_argument("--ic", default="70.26,70.26,5.14", help="x,y,psi[,u,v,r] in m, rad, m/s, rad/s (default chi0w)")
+    sim.add_argument("--tf", type=float, default=1600.0, help="final time T_f in s (default 1600)")
+    sim.add_argument("--dt", type=float, default=0.1, help="sampling period dT in s (default 0.1)")
+    sim.add_argument("--substeps", type=int, default=1, help="Euler sub-steps of the plant per dT")
+    sim.add_argument("--current-x", type=float, default=0.0, help="constant current along x in m/s")
+    sim.add_argument("--current-y", type=float, default=0.0, help="constant current along y in m/s")
+    sim.add_argument("--failed", choices=sorted(FAILED), default="starboard", help="failed stern thruster")
+    sim.add_argument("--fault-time", type=float, default=0.0, help="time the thruster fails in s")
+    sim.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
+    sim.add_argument("--a-min", type=float, default=-60.0, help="lower command bound in percent")
+    sim.add_argument("--a-max", type=float, default=60.0, help="upper command bound in percent")
+    sim.add_argument("--engine", choices=("reference", "batch"), default="reference",
+                     help="plain-Python reference path (fast to start) or the numba batch engine")
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.set_defaults(func=cmd_simulate)
+
+    demo = sub.add_parser("demo", help="the main job: homing from chi0w, metrics table and plot")
+    demo.add_argument("--output", default="results", help="folder for the results (default results/)")
+    demo.set_defaults(func=cmd_demo)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ValueError as error:
+        print(f"seacosim {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,63 @@
+"""The compiled batch engine, numpy vectorised over trajectories and the plain-Python reference
+path are one function (closed_loop.make_simulator) run three ways: they must agree."""
+
+import numpy as np
+import pytest
+
+from orchestration.batch import BLOCK, simulate_batch
+from orchestration.closed_loop import HomingSetup, make_simulator
+from orchestration.homing import REFERENCE_LAWS, law_coefficients, simulate_one
+from fmus.medusa_plant.model import MedusaParams
+from fmus.thruster_power.model import PowerParams
+
+RUNS = [("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95)]
+
+
+def random_ics(n, seed):
+    rng = np.random.default_rng(seed)
+    ic = np.zeros((n, 6))
+    ic[:, 0] = 100 * rng.random(n)  # section 4.1's sampling
+    ic[:, 2] = 2 * np.pi * rng.random(n)
+    return ic
+
+
+@pytest.mark.parametrize("law, lam", RUNS)
+def test_batch_equals_reference_path(law, lam, chi0w):
+    coeffs = law_coefficients(law, lam)
+    ics = np.vstack([chi0w, random_ics(BLOCK + 2, seed=1)])  # more than one block, one partial
+    batch = simulate_batch(law, ics, coeffs)
+    for ic, row in zip(ics, batch):
+        reference, _ = simulate_one(law, ic, coeffs, record=False)
+        assert row[:2] == pytest.approx(reference[:2], rel=1e-9)
+        assert tuple(row[2:]) == reference[2:]
+
+
+def test_per_trajectory_coefficients(chi0w, table_b8):
+    lams = sorted(table_b8)
+    batch = simulate_batch("fourier", chi0w, [table_b8[lam] for lam in lams])
+    one_by_one = [simulate_batch("fourier", chi0w, table_b8[lam])[0] for lam in (lams[0], lams[-1])]
+    assert batch[0] == pytest.approx(one_by_one[0], rel=1e-15)
+    assert batch[-1] == pytest.approx(one_by_one[1], rel=1e-15)
+    assert len(set(batch[:, 0])) > 10  # the rows really differ
+
+
+def test_numpy_vectorised_path_equals_reference(table_b8):
+    ics = random_ics(5, seed=2)
+    setup = HomingSetup(n_steps=3000)
+    simulate = make_simulator(REFERENCE_LAWS["fourier"])
+    vectorised = simulate(tuple(ics.T), table_b8[0.5], setup, MedusaParams(), PowerParams(), np.empty((0, 11)))
+    for k, ic in enumerate(ics):
+        reference, _ = simulate_one("fourier", ic, table_b8[0.5], setup, record=False)
+        assert [v[k] for v in vectorised[:2]] == pytest.approx(reference[:2], rel=1e-12)
+
+
+def test_recorded_trajectory_is_consistent(chi0w, table_b8):
+    setup = HomingSetup(n_steps=500)
+    costs, traj = simulate_one("fourier", chi0w, table_b8[0.05], setup)
+    assert traj.shape == (501, 11)
+    assert traj[0, 1:7] == pytest.approx(chi0w)
+    assert traj[:, 0] == pytest.approx(np.arange(501) * 0.1)
+    # J_E is the left Riemann sum of P (eq. 21), J_ISE that of the squared distance (eq. 20)
+    assert costs[1] == pytest.approx(np.sum(traj[:-1, 9]) * 0.1, rel=1e-12)
+    assert costs[0] == pytest.approx(np.sum(traj[:-1, 1] ** 2 + traj[:-1, 2] ** 2) * 0.1, rel=1e-12)
+    assert traj[-1, 10] == pytest.approx(costs[1], rel=1e-12)

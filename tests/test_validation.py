@@ -1,0 +1,79 @@
+"""Bad parameters raise ValueError naming the parameter; the CLI prints it and exits non-zero."""
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from fmus.medusa_plant.model import MedusaParams
+from orchestration.batch import simulate_batch
+from orchestration.closed_loop import HomingSetup
+from orchestration.homing import law_coefficients, simulate_one
+from seacosim.cli import main
+
+THETA = law_coefficients("fourier", 0.05)
+IC = (70.26, 70.26, 5.14, 0, 0, 0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, name",
+    [
+        ({"setup": HomingSetup(dT=0.0)}, "dT"),
+        ({"setup": HomingSetup(dT=-0.1)}, "dT"),
+        ({"setup": HomingSetup(substeps=0)}, "substeps"),
+        ({"setup": HomingSetup(R_f=math.nan)}, "R_f"),
+        ({"plant": MedusaParams(a_min=50.0, a_max=-50.0)}, "a_min"),
+        ({"plant": MedusaParams(K=math.inf)}, "K"),
+    ],
+)
+def test_bad_parameters_name_themselves(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        simulate_one("fourier", IC, THETA, record=False, **kwargs)
+    with pytest.raises(ValueError, match=name):
+        simulate_batch("fourier", IC, THETA, **kwargs)
+
+
+def test_nan_in_initial_state():
+    with pytest.raises(ValueError, match="initial state"):
+        simulate_batch("fourier", (70.0, math.nan, 0, 0, 0, 0), THETA)
+    with pytest.raises(ValueError, match="initial state"):
+        simulate_one("fourier", (70.0, 1.0, math.nan, 0, 0, 0), THETA)
+
+
+def test_unknown_lambda_and_law():
+    with pytest.raises(ValueError, match="lambda 0.42"):
+        law_coefficients("fourier", 0.42)
+    with pytest.raises(ValueError, match="law"):
+        simulate_batch("bang-bang", IC, THETA)
+    with pytest.raises(ValueError, match="11 coefficients"):
+        simulate_batch("fourier", IC, THETA[:5])
+
+
+@pytest.mark.parametrize(
+    "argv, name",
+    [
+        (["--lambda", "0.42"], "lambda 0.42"),
+        (["--lambda", "0.05", "--dt", "0"], "dT"),
+        (["--lambda", "0.05", "--ic", "1,nan,0"], "initial state"),
+        (["--lambda", "0.05", "--a-min", "70"], "a_min"),
+        (["--lambda", "0.05", "--ic", "1,2"], "initial condition"),
+    ],
+)
+def test_cli_reports_bad_input(argv, name, capsys):
+    assert main(["simulate", "--law", "fourier", *argv]) != 0
+    assert name in capsys.readouterr().err
+
+
+def test_cli_json_output():
+    done = subprocess.run(
+        [sys.executable, "-m", "seacosim.cli", "simulate", "--law", "fourier", "--lambda", "0.05",
+         "--ic", "70.26,70.26,5.14", "--json"],
+        capture_output=True, text=True, check=True,
+    )
+    result = json.loads(done.stdout)
+    assert set(result) == {"J_ISE", "J_E", "J_Tot", "t_first", "t_stay", "R_f"}
+    assert result["J_ISE"] == pytest.approx(3.788e6, rel=1e-3)
+    assert result["J_Tot"] == pytest.approx(0.95 * result["J_ISE"] + 0.05 * result["J_E"])
+    assert result["R_f"] == 5.0 and 0 < result["t_first"] <= result["t_stay"] < 1600
