@@ -26,15 +26,15 @@ from orchestration.closed_loop import HomingSetup, make_loop_step, validate_init
 
 # law name -> (law, number of coefficients)
 LAWS = {"fourier": (fourier_law, N_COEFFICIENTS), "switching": (switching_law, len(SwitchingParams._fields))}
-BLOCK = 8
+BLOCK = 64
 
 
 def _column_getter(n):
-    """njit'd (a, j) -> (a[0, j], ..., a[n-1, j]): a law's coefficients as a fixed-length tuple,
+    """njit'd (w, j) -> (w[10, j], ..., w[10 + n - 1, j]): a law's coefficients as a fixed-length tuple,
     without creating an array view (which would cost reference counting in the inner loop)."""
-    items = ", ".join(f"a[{k}, j]" for k in range(n))
-    namespace = {}
-    exec(f"def column(a, j):\n    return ({items},)", namespace)
+    items = ", ".join(f"w[{10 + k} * BLOCK + j]" for k in range(n))
+    namespace = {"BLOCK": BLOCK}
+    exec(f"def column(w, j):\n    return ({items},)", namespace)
     return numba.njit(inline="always")(namespace["column"])
 
 
@@ -54,25 +54,30 @@ def compiled_kernel(law_name, substeps):
         """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
         setup = HomingSetup(*(setup[:4] + (substeps,) + setup[5:]))
         angles = blade_angle_terms(power)
-        state = ic.copy()
-        costs = np.zeros((4, BLOCK))
-        costs[2:] = -1.0
+        # one work array of constant shape: rows 0-5 the state, 6-9 the costs, then the law's
+        # coefficients. Constant strides let LLVM prove that the lanes j do not overlap, so it
+        # vectorises the j loop across trajectories.
+        w = np.empty((10 + n_coeffs) * BLOCK)
+        w[: 6 * BLOCK] = ic.ravel()
+        w[6 * BLOCK : 8 * BLOCK] = 0.0
+        w[8 * BLOCK : 10 * BLOCK] = -1.0
+        w[10 * BLOCK :] = coeffs.ravel()
         for i in range(setup.n_steps + 1):
             for j in range(BLOCK):
                 s, c, _ = loop_step(
                     i,
-                    (state[0, j], state[1, j], state[2, j], state[3, j], state[4, j], state[5, j]),
-                    (costs[0, j], costs[1, j], costs[2, j], costs[3, j]),
-                    column(coeffs, j),
+                    (w[0 * BLOCK + j], w[1 * BLOCK + j], w[2 * BLOCK + j], w[3 * BLOCK + j], w[4 * BLOCK + j], w[5 * BLOCK + j]),
+                    (w[6 * BLOCK + j], w[7 * BLOCK + j], w[8 * BLOCK + j], w[9 * BLOCK + j]),
+                    column(w, j),
                     setup,
                     plant,
                     power,
                     angles,
                 )
-                state[0, j], state[1, j], state[2, j], state[3, j], state[4, j], state[5, j] = s
-                costs[0, j], costs[1, j], costs[2, j], costs[3, j] = c
-        out[:3] = costs[:3]
-        out[3] = costs[3] + 1.0
+                w[0 * BLOCK + j], w[1 * BLOCK + j], w[2 * BLOCK + j], w[3 * BLOCK + j], w[4 * BLOCK + j], w[5 * BLOCK + j] = s
+                w[6 * BLOCK + j], w[7 * BLOCK + j], w[8 * BLOCK + j], w[9 * BLOCK + j] = c
+        out[:3] = w[6 * BLOCK : 9 * BLOCK].reshape(3, BLOCK)
+        out[3] = w[9 * BLOCK : 10 * BLOCK] + 1.0
 
     @numba.njit(parallel=True)
     def kernel(ic, coeffs, setup, plant, power, out):

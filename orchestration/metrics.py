@@ -49,6 +49,6 @@ def reach_times(i_first, i_stay, n_steps, dT):
     t_first: first sample strictly inside R_f (Omega_r of eq. 15). t_stay: the sample from
     which the vehicle stays inside R_f up to T_f (the t_f of eq. 15).
     """
-    t_first = None if i_first < 0 else float(i_first) * dT
-    t_stay = None if i_stay > n_steps else float(i_stay) * dT
+    t_first = None if i_first < 0 else round(float(i_first) * dT, 9)
+    t_stay = None if i_stay > n_steps else round(float(i_stay) * dT, 9)
     return t_first, t_stay

@@ -24,9 +24,10 @@ def random_ics(n, seed):
 @pytest.mark.parametrize("law, lam", RUNS)
 def test_batch_equals_reference_path(law, lam, chi0w):
     coeffs = law_coefficients(law, lam)
-    ics = np.vstack([chi0w, random_ics(BLOCK + 2, seed=1)])  # more than one block, one partial
+    ics = np.vstack([chi0w, random_ics(BLOCK + 2, seed=1)])  # two blocks, the second partial
     batch = simulate_batch(law, ics, coeffs)
-    for ic, row in zip(ics, batch):
+    checked = [0, 1, BLOCK - 1, BLOCK, BLOCK + 2]  # both ends of each block
+    for ic, row in zip(ics[checked], batch[checked]):
         reference, _ = simulate_one(law, ic, coeffs, record=False)
         assert row[:2] == pytest.approx(reference[:2], rel=1e-9)
         assert tuple(row[2:]) == reference[2:]

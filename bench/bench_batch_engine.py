@@ -1,0 +1,67 @@
+"""Trajectory-steps per second of the MEDUSA Fourier homing loop (plant + law + L-model power):
+numba batch engine vs numpy vectorised over the same trajectories vs a plain Python loop,
+measured side by side in one run. The three run the same function (closed_loop.make_simulator)."""
+
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+from machine import describe  # noqa: E402
+
+from controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
+from fmus.medusa_plant.model import MedusaParams  # noqa: E402
+from fmus.thruster_power.model import PowerParams  # noqa: E402
+from orchestration.batch import simulate_batch  # noqa: E402
+from orchestration.closed_loop import TRAJECTORY_COLUMNS, HomingSetup  # noqa: E402
+from orchestration.homing import REFERENCE_LAWS  # noqa: E402
+from orchestration.closed_loop import make_simulator  # noqa: E402
+
+
+def sample_ics(n, seed=0):
+    rng = np.random.default_rng(seed)
+    ic = np.zeros((n, 6))
+    ic[:, 0] = 100 * rng.random(n)
+    ic[:, 2] = 2 * np.pi * rng.random(n)
+    return ic
+
+
+def best_rate(fn, trajectory_steps, repeats):
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return trajectory_steps / best
+
+
+def main():
+    theta = theta_for_lambda(0.05)
+    n_traj = 2000
+    ics = sample_ics(n_traj)
+    full = HomingSetup()  # 16000 steps
+    short = HomingSetup(n_steps=1000)
+    simulate_batch("fourier", ics[:1], theta)  # compile outside the timing
+    batch = best_rate(lambda: simulate_batch("fourier", ics, theta, full), n_traj * full.n_steps, 3)
+
+    simulate = make_simulator(REFERENCE_LAWS["fourier"])
+    empty = np.empty((0, len(TRAJECTORY_COLUMNS)))
+    args = (MedusaParams(), PowerParams(), empty)
+    vectorised = best_rate(lambda: simulate(tuple(ics.T), theta, short, *args), n_traj * short.n_steps, 2)
+    n_py = 4
+    plain = best_rate(
+        lambda: [simulate(tuple(ic), theta, short, *args) for ic in ics[:n_py]], n_py * short.n_steps, 2
+    )
+    print(f"machine: {describe()}; numba {numba.__version__}, {numba.get_num_threads()} threads")
+    print(f"MEDUSA Fourier homing loop with L-model power, {n_traj} trajectories")
+    print(f"  batch engine (numba, {n_traj} x {full.n_steps} steps): {batch:12.4g} trajectory-steps/s")
+    print(f"  numpy vectorised ({n_traj} x {short.n_steps} steps):    {vectorised:12.4g} trajectory-steps/s")
+    print(f"  plain Python loop ({n_py} x {short.n_steps} steps):         {plain:12.4g} trajectory-steps/s")
+    print(f"  ratio batch / numpy: {batch / vectorised:.1f}x; batch / plain Python: {batch / plain:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
