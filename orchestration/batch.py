@@ -22,62 +22,81 @@ from controllers.fourier_homing.model import N_COEFFICIENTS, fourier_law
 from controllers.switching_homing.model import SwitchingParams, switching_law
 from fmus.medusa_plant.model import MedusaParams
 from fmus.thruster_power.model import PowerParams, blade_angle_terms
-from orchestration.closed_loop import HomingSetup, make_loop_step, validate_initial_state, validate_setup
+from orchestration.closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
 
 # law name -> (law, number of coefficients)
 LAWS = {"fourier": (fourier_law, N_COEFFICIENTS), "switching": (switching_law, len(SwitchingParams._fields))}
 BLOCK = 64
 
 
-def _column_getter(n):
-    """njit'd (w, j) -> (w[10, j], ..., w[10 + n - 1, j]): a law's coefficients as a fixed-length tuple,
-    without creating an array view (which would cost reference counting in the inner loop)."""
-    items = ", ".join(f"w[{10 + k} * BLOCK + j]" for k in range(n))
+def _row_getter(first, n):
+    """njit'd (w, j) -> (w[first * BLOCK + j], ..., w[(first + n - 1) * BLOCK + j]): n rows of
+    lane j as a fixed-length tuple, without creating an array view."""
+    items = ", ".join(f"w[{first + k} * BLOCK + j]" for k in range(n))
     namespace = {"BLOCK": BLOCK}
-    exec(f"def column(w, j):\n    return ({items},)", namespace)
-    return numba.njit(inline="always")(namespace["column"])
+    exec(f"def rows(w, j):\n    return ({items},)", namespace)
+    return numba.njit(inline="always")(namespace["rows"])
+
+
+# rows of the work array of a block
+STATE, OLD, COSTS, COMMANDS, COEFFS = 0, 6, 12, 16, 18
 
 
 @lru_cache(maxsize=None)
 def compiled_kernel(law_name, substeps):
     """The numba kernel for one law and one number of plant sub-steps, compiled on first use.
 
-    substeps is a compile-time constant so that the inner loop over a block has no loop of
-    unknown length inside and LLVM can vectorise it across trajectories.
+    substeps is a compile-time constant so that the loops over a block have no loop of unknown
+    length inside and LLVM can vectorise them across trajectories.
     """
     law, n_coeffs = LAWS[law_name]
-    loop_step = make_loop_step(law, jit=numba.njit(error_model="numpy", inline="always"))
-    column = _column_getter(n_coeffs)
+    jit = numba.njit(error_model="numpy", inline="always")
+    control, account, advance = make_loop_stages(law, jit)
+    coeffs_of = _row_getter(COEFFS, n_coeffs)
+    state_of = _row_getter(STATE, 6)
+    old_state_of = _row_getter(OLD, 6)
+    costs_of = _row_getter(COSTS, 4)
 
-    @numba.njit(error_model="numpy")
+    @numba.njit(error_model="numpy", fastmath={"arcp", "contract"})
     def run_block(ic, coeffs, setup, plant, power, out):
         """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
         setup = HomingSetup(*(setup[:4] + (substeps,) + setup[5:]))
         angles = blade_angle_terms(power)
-        # one work array of constant shape: rows 0-5 the state, 6-9 the costs, then the law's
-        # coefficients. Constant strides let LLVM prove that the lanes j do not overlap, so it
-        # vectorises the j loop across trajectories.
-        w = np.empty((10 + n_coeffs) * BLOCK)
+        # One work array of constant shape (rows STATE.. above). Constant strides let LLVM prove
+        # that the lanes j do not overlap, so it vectorises each j loop across trajectories.
+        # Two loops per step instead of one: control + advance share sin/cos(psi), and each
+        # body is short enough for the core to overlap the latency of several lanes.
+        w = np.empty((COEFFS + n_coeffs) * BLOCK)
         w[: 6 * BLOCK] = ic.ravel()
-        w[6 * BLOCK : 8 * BLOCK] = 0.0
-        w[8 * BLOCK : 10 * BLOCK] = -1.0
-        w[10 * BLOCK :] = coeffs.ravel()
+        w[COSTS * BLOCK : (COSTS + 2) * BLOCK] = 0.0
+        w[(COSTS + 2) * BLOCK : (COSTS + 4) * BLOCK] = -1.0
+        w[COEFFS * BLOCK :] = coeffs.ravel()
         for i in range(setup.n_steps + 1):
             for j in range(BLOCK):
-                s, c, _ = loop_step(
+                s = state_of(w, j)
+                a_port, a_stbd = control(s, coeffs_of(w, j), setup, plant)
+                new = advance(i, s, a_port, a_stbd, setup, plant)
+                for k in range(6):
+                    w[(OLD + k) * BLOCK + j] = s[k]
+                    w[(STATE + k) * BLOCK + j] = new[k]
+                w[COMMANDS * BLOCK + j] = a_port
+                w[(COMMANDS + 1) * BLOCK + j] = a_stbd
+            for j in range(BLOCK):
+                c, _ = account(
                     i,
-                    (w[0 * BLOCK + j], w[1 * BLOCK + j], w[2 * BLOCK + j], w[3 * BLOCK + j], w[4 * BLOCK + j], w[5 * BLOCK + j]),
-                    (w[6 * BLOCK + j], w[7 * BLOCK + j], w[8 * BLOCK + j], w[9 * BLOCK + j]),
-                    column(w, j),
+                    old_state_of(w, j),
+                    costs_of(w, j),
+                    w[COMMANDS * BLOCK + j],
+                    w[(COMMANDS + 1) * BLOCK + j],
                     setup,
                     plant,
                     power,
                     angles,
                 )
-                w[0 * BLOCK + j], w[1 * BLOCK + j], w[2 * BLOCK + j], w[3 * BLOCK + j], w[4 * BLOCK + j], w[5 * BLOCK + j] = s
-                w[6 * BLOCK + j], w[7 * BLOCK + j], w[8 * BLOCK + j], w[9 * BLOCK + j] = c
-        out[:3] = w[6 * BLOCK : 9 * BLOCK].reshape(3, BLOCK)
-        out[3] = w[9 * BLOCK : 10 * BLOCK] + 1.0
+                for k in range(4):
+                    w[(COSTS + k) * BLOCK + j] = c[k]
+        out[:3] = w[COSTS * BLOCK : (COSTS + 3) * BLOCK].reshape(3, BLOCK)
+        out[3] = w[(COSTS + 3) * BLOCK : (COSTS + 4) * BLOCK] + 1.0
 
     @numba.njit(parallel=True)
     def kernel(ic, coeffs, setup, plant, power, out):

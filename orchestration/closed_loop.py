@@ -89,19 +89,27 @@ def identity(fn):
     return fn
 
 
-def make_loop_step(law, jit=identity):
-    """loop_step(i, state, costs, coeffs, setup, plant, power, angles) -> (state, costs, signals).
+def make_loop_stages(law, jit=identity):
+    """The three stages of one sampling period t_i -> t_{i+1}: (control, account, advance).
 
-    One sampling period t_i -> t_{i+1} of one trajectory (floats) or of N (arrays).
+    control(state, coeffs, setup, plant) -> (a_port, a_starboard), the law (eq. 26 or 36);
+    account(i, state, costs, a_port, a_starboard, setup, plant, power, angles) -> (costs, signals)
+        adds sample i to the costs (eqs. 20-21, only for i < n) and to the reach bookkeeping
+        (also sample n); signals = (a_p, a_s, P) as applied;
+    advance(i, state, a_port, a_starboard, setup, plant) -> state at t_{i+1} (eq. 18).
     `law(x, y, psi, coeffs, x_r, y_r, a_min, a_max, failed_thruster) -> (a_port, a_starboard)`.
     costs = (J_ISE, J_E, i_first, i_out): i_first is the first sample index inside R_f
-    (-1: never), i_out the last one outside (-1: never). The costs take sample i only for
-    i < n (eqs. 20-21); the reach bookkeeping also takes sample n. signals = (a_p, a_s, P).
-    `angles` is `blade_angle_terms(power)`.
+    (-1: never), i_out the last one outside (-1: never). `angles` is `blade_angle_terms(power)`.
+    Each works on one trajectory (floats) or on N (arrays).
     """
 
     @jit
-    def loop_step(i, state, costs, coeffs, setup, plant, power, angles):
+    def control(state, coeffs, setup, plant):
+        x, y, psi, u, v, r = state
+        return law(x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.failed_thruster)
+
+    @jit
+    def account(i, state, costs, a_port, a_stbd, setup, plant, power, angles):
         x, y, psi, u, v, r = state
         J_ISE, J_E, i_first, i_out = costs
         t = i * setup.dT
@@ -111,7 +119,6 @@ def make_loop_step(law, jit=identity):
         R_f2 = setup.R_f * setup.R_f
         i_first = i_first + ((i_first < 0.0) & (d2 < R_f2)) * (i + 1.0)
         i_out = i_out + (d2 >= R_f2) * (i - i_out)
-        a_port, a_stbd = law(x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.failed_thruster)
         a_p, a_s = applied_commands(a_port, a_stbd, setup.failed_thruster, setup.fault_time, t, plant)
         P = vehicle_power(
             a_p,
@@ -126,11 +133,15 @@ def make_loop_step(law, jit=identity):
         counts = i < setup.n_steps
         J_ISE = J_ISE + counts * d2 * setup.dT  # eq. 20
         J_E = J_E + counts * P * setup.dT  # eq. 21
-        state = step(
+        return (J_ISE, J_E, i_first, i_out), (a_p, a_s, P)
+
+    @jit
+    def advance(i, state, a_port, a_stbd, setup, plant):
+        return step(
             state,
             a_port,
             a_stbd,
-            t,
+            i * setup.dT,
             setup.dT,
             setup.substeps,
             setup.failed_thruster,
@@ -139,7 +150,20 @@ def make_loop_step(law, jit=identity):
             setup.current_y,
             plant,
         )
-        return state, (J_ISE, J_E, i_first, i_out), (a_p, a_s, P)
+
+    return control, account, advance
+
+
+def make_loop_step(law, jit=identity):
+    """loop_step(i, state, costs, coeffs, setup, plant, power, angles) -> (state, costs, signals):
+    the stages of `make_loop_stages` in order."""
+    control, account, advance = make_loop_stages(law, jit)
+
+    @jit
+    def loop_step(i, state, costs, coeffs, setup, plant, power, angles):
+        a_port, a_stbd = control(state, coeffs, setup, plant)
+        costs, signals = account(i, state, costs, a_port, a_stbd, setup, plant, power, angles)
+        return advance(i, state, a_port, a_stbd, setup, plant), costs, signals
 
     return loop_step
 
