@@ -2,12 +2,15 @@
 numba batch engine vs numpy vectorised over the same trajectories vs a plain Python loop,
 measured side by side in one run. The three run the same function (closed_loop.make_simulator)."""
 
+import os
+import subprocess
 import sys
 import time
 from pathlib import Path
 
-import numba
-import numpy as np
+import seacosim.jit  # noqa: F401  (first: it loads SVML before numba is imported)
+import numba  # noqa: E402
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
@@ -38,14 +41,31 @@ def best_rate(fn, trajectory_steps, repeats):
     return trajectory_steps / best
 
 
+N_TRAJ = 2000
+
+
+def batch_rate():
+    theta = theta_for_lambda(0.05)
+    ics = sample_ics(N_TRAJ)
+    full = HomingSetup()  # 16000 steps
+    simulate_batch("fourier", ics[:1], theta)  # compile outside the timing
+    return best_rate(lambda: simulate_batch("fourier", ics, theta, full), N_TRAJ * full.n_steps, 3)
+
+
+def batch_rate_without_svml():
+    """The same engine in a fresh process with numba's SVML switched off."""
+    env = dict(os.environ, NUMBA_DISABLE_INTEL_SVML="1")
+    done = subprocess.run([sys.executable, __file__, "--batch-only"], env=env, capture_output=True, text=True, check=True)
+    return float(done.stdout)
+
+
 def main():
     theta = theta_for_lambda(0.05)
-    n_traj = 2000
+    n_traj = N_TRAJ
     ics = sample_ics(n_traj)
-    full = HomingSetup()  # 16000 steps
     short = HomingSetup(n_steps=1000)
-    simulate_batch("fourier", ics[:1], theta)  # compile outside the timing
-    batch = best_rate(lambda: simulate_batch("fourier", ics, theta, full), n_traj * full.n_steps, 3)
+    batch = batch_rate()
+    no_svml = batch_rate_without_svml()
 
     simulate = make_simulator(REFERENCE_LAWS["fourier"])
     empty = np.empty((0, len(TRAJECTORY_COLUMNS)))
@@ -55,13 +75,19 @@ def main():
     plain = best_rate(
         lambda: [simulate(tuple(ic), theta, short, *args) for ic in ics[:n_py]], n_py * short.n_steps, 2
     )
-    print(f"machine: {describe()}; numba {numba.__version__}, {numba.get_num_threads()} threads")
+    print(f"machine: {describe()}; numba {numba.__version__}, "
+          f"{numba.get_num_threads()} threads, SVML {'on' if numba.config.USING_SVML else 'off'}")
     print(f"MEDUSA Fourier homing loop with L-model power, {n_traj} trajectories")
-    print(f"  batch engine (numba, {n_traj} x {full.n_steps} steps): {batch:12.4g} trajectory-steps/s")
-    print(f"  numpy vectorised ({n_traj} x {short.n_steps} steps):    {vectorised:12.4g} trajectory-steps/s")
-    print(f"  plain Python loop ({n_py} x {short.n_steps} steps):         {plain:12.4g} trajectory-steps/s")
-    print(f"  ratio batch / numpy: {batch / vectorised:.1f}x; batch / plain Python: {batch / plain:.0f}x")
+    print(f"  batch engine (numba, {n_traj} x 16000 steps):    {batch:12.4g} trajectory-steps/s")
+    print(f"  same, SVML off (scalar libm sin/cos):      {no_svml:12.4g} trajectory-steps/s")
+    print(f"  numpy vectorised ({n_traj} x {short.n_steps} steps):         {vectorised:12.4g} trajectory-steps/s")
+    print(f"  plain Python loop ({n_py} x {short.n_steps} steps):              {plain:12.4g} trajectory-steps/s")
+    print(f"  ratio batch / numpy: {batch / vectorised:.1f}x; batch / plain Python: {batch / plain:.0f}x; "
+          f"SVML on / off: {batch / no_svml:.2f}x")
 
 
 if __name__ == "__main__":
-    main()
+    if sys.argv[1:] == ["--batch-only"]:
+        print(batch_rate())
+    else:
+        main()

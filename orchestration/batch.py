@@ -13,10 +13,9 @@ core independent work to overlap; the threads (prange) take whole blocks.
 
 from functools import lru_cache
 
-import numba
+import seacosim.jit  # noqa: F401  (first: it loads SVML before numba is imported)
+import numba  # noqa: E402
 import numpy as np
-
-from numba.np.unsafe.ndarray import to_fixed_tuple
 
 from controllers.fourier_homing.model import N_COEFFICIENTS, fourier_law
 from controllers.switching_homing.model import SwitchingParams, switching_law
