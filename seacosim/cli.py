@@ -3,6 +3,7 @@
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD, MedusaParams
 from orchestration.closed_loop import HomingSetup
@@ -62,6 +63,50 @@ def cmd_demo(args):
     return 0
 
 
+def cmd_build(args):
+    from build.build_fmus import COMPONENTS, build_fmu
+
+    for name in args.names or COMPONENTS:
+        if name not in COMPONENTS:
+            raise ValueError(f"unknown FMU {name!r}; known: {', '.join(COMPONENTS)}")
+        print(build_fmu(name, args.output))
+    return 0
+
+
+def cmd_validate(args):
+    from fmpy.validation import validate_fmu
+
+    from orchestration.cosim import SYSTEMS, built_fmus
+    from orchestration.master import resolution_order
+    from orchestration.system import SystemFileError, load_system
+
+    targets = args.paths or [*built_fmus(), *SYSTEMS.values()]
+    failures = 0
+    for path in map(Path, targets):
+        if path.suffix == ".fmu":
+            problems = validate_fmu(str(path)) if path.is_file() else [f"file not found: {path}"]
+        else:
+            try:
+                system = load_system(path)
+                resolution_order(system)
+                problems = []
+                for warning in system.warnings:
+                    print(f"{path}: warning: {warning}")
+            except SystemFileError as error:
+                problems = [str(error)]
+        failures += bool(problems)
+        print(f"{path}: " + ("OK" if not problems else "\n  ".join(["problems:", *problems])))
+    return 1 if failures else 0
+
+
+def cmd_run(args):
+    from orchestration.cosim import run_system
+
+    result = run_system(args.system, args.set, args.algorithm, args.stop_time, args.output, args.plot, args.R_f)
+    print(json.dumps(result) if args.json else "\n".join(f"  {k:8s} {v}" for k, v in result.items()))
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="seacosim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -85,17 +130,40 @@ def build_parser():
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.set_defaults(func=cmd_simulate)
 
-    demo = sub.add_parser("demo", help="the main job: homing from chi0w, metrics table and plot")
+    demo = sub.add_parser("demo", help="the main job: build the FMUs, co-simulate homing from chi0w, metrics and plots")
     demo.add_argument("--output", default="results", help="folder for the results (default results/)")
     demo.set_defaults(func=cmd_demo)
+
+    build = sub.add_parser("build", help="build the FMUs into build/fmus/")
+    build.add_argument("names", nargs="*", help="FMUs to build (default: all)")
+    build.add_argument("--output", default="build/fmus", help="folder for the .fmu files")
+    build.set_defaults(func=cmd_build)
+
+    validate = sub.add_parser("validate", help="check FMUs (fmpy validate) and SSP systems before running them")
+    validate.add_argument("paths", nargs="*", help=".fmu files or systems (default: the built FMUs and shipped systems)")
+    validate.set_defaults(func=cmd_validate)
+
+    run = sub.add_parser("run", help="co-simulate an SSP system (.ssp, or a folder with SystemStructure.ssd)")
+    run.add_argument("system", help="system file or folder, or the name of a shipped system")
+    run.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE",
+                     help="override a parameter (repeatable)")
+    run.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    run.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
+    run.add_argument("--output", help="result CSV (FMI cross-check format)")
+    run.add_argument("--plot", help="PNG of trajectory, command and distance to the recovery point")
+    run.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
+    run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    run.set_defaults(func=cmd_run)
     return parser
 
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    from orchestration.master import RunError
+
     try:
         return args.func(args)
-    except ValueError as error:
+    except (ValueError, RunError) as error:
         print(f"seacosim {args.command}: error: {error}", file=sys.stderr)
         return 2
 

@@ -1,0 +1,199 @@
+"""SSP system files: read with fmpy, checked before any FMU runs.
+
+A system is a `.ssp` archive or a folder holding `SystemStructure.ssd` (and its `.ssv`
+parameter sets). fmpy parses and schema-validates the SSD; this module adds what a master
+needs and fmpy leaves out: the parameter values of ParameterBindings and `.ssv` files,
+the DefaultExperiment, the step size, and the checks that refuse a broken system before the
+run, each message naming the item.
+"""
+
+import io
+import math
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy import read_model_description
+from fmpy.ssp.ssd import read_ssd
+from lxml import etree
+
+SSD_NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+
+
+class SystemFileError(ValueError):
+    """A system file that cannot run; the message names the offending item."""
+
+
+@dataclass
+class Component:
+    name: str
+    fmu: Path
+    parameters: dict = field(default_factory=dict)  # variable name -> value (str from XML, or number)
+    model: object = None  # fmpy ModelDescription, once loaded
+
+
+@dataclass
+class Connection:
+    source: str  # component name
+    output: str
+    target: str
+    input: str
+
+
+@dataclass
+class System:
+    name: str
+    path: Path
+    components: dict
+    connections: list
+    start_time: float
+    stop_time: float
+    step_size: float
+    warnings: list = field(default_factory=list)
+
+
+def load_system(path, check=True):
+    """Read an SSP system and, with `check`, refuse it (SystemFileError) if it cannot run."""
+    path = Path(path)
+    if not path.exists():
+        raise SystemFileError(f"system file not found: {path}")
+    archive, base = _as_archive(path)
+    try:
+        ssd = read_ssd(archive)
+    except Exception as error:  # fmpy raises plain Exception for schema problems
+        raise SystemFileError(f"{path}: {error}") from None
+    root = etree.parse(zipfile.ZipFile(archive).open("SystemStructure.ssd")).getroot()
+    start, stop = _default_experiment(root)
+    components = {}
+    for element in ssd.system.elements:
+        parameters = {}
+        for binding in element.parameterBindings:
+            prefix = binding.prefix or ""
+            for parameter_set in binding.parameterValues:
+                for parameter in parameter_set.parameters:
+                    name = parameter.name[len(prefix):] if parameter.name.startswith(prefix) else parameter.name
+                    parameters[name] = parameter.value
+        components[element.name] = Component(element.name, (base / element.source).resolve(), parameters)
+    connections = [
+        Connection(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections
+    ]
+    system = System(ssd.name or path.stem, path, components, connections, start, stop, _step_size(root))
+    if check:
+        check_system(system)
+    return system
+
+
+def _as_archive(path):
+    """fmpy reads SSDs from an archive: a folder is packed in memory. Returns (archive, base folder)."""
+    if path.is_dir():
+        if not (path / "SystemStructure.ssd").is_file():
+            raise SystemFileError(f"{path} holds no SystemStructure.ssd")
+        buffer = io.BytesIO()
+        with zipfile.ZipFile(buffer, "w") as archive:
+            for file in path.rglob("*"):
+                if file.is_file() and file.suffix in (".ssd", ".ssv", ".ssm"):
+                    archive.write(file, file.relative_to(path))
+        buffer.seek(0)
+        return buffer, path
+    if path.name == "SystemStructure.ssd":
+        return _as_archive(path.parent)
+    return path, path.parent
+
+
+def _default_experiment(root):
+    experiment = root.find("ssd:DefaultExperiment", SSD_NS)
+    if experiment is None:
+        return 0.0, None
+    stop = experiment.get("stopTime")
+    return float(experiment.get("startTime", 0.0)), (float(stop) if stop is not None else None)
+
+
+def _step_size(root):
+    """The OSP annotation's baseStepSize, which libcosim reads too; None if absent."""
+    algorithm = root.find(".//osp:FixedStepAlgorithm", SSD_NS)
+    return float(algorithm.get("baseStepSize")) if algorithm is not None else None
+
+
+def check_system(system):
+    """Refuse what cannot run, naming it; collect warnings for unconnected inputs."""
+    for component in system.components.values():
+        if not component.fmu.is_file():
+            raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu}")
+        try:
+            component.model = read_model_description(str(component.fmu))
+        except Exception as error:
+            raise SystemFileError(f"component {component.name}: cannot read {component.fmu.name}: {error}") from None
+        variables = _variables(component)
+        for name, value in component.parameters.items():
+            variable = variables.get(name)
+            if variable is None:
+                raise SystemFileError(f"component {component.name}: parameter binding names unknown variable {name!r}")
+            if variable.causality not in ("parameter", "input") and variable.variability != "tunable":
+                raise SystemFileError(f"component {component.name}: {name} is a {variable.causality}, it cannot be set")
+            _number(component.name, name, value)
+    for c in system.connections:
+        source = _variable_of(system, c.source, c.output, f"connection {c.source}.{c.output} -> {c.target}.{c.input}")
+        target = _variable_of(system, c.target, c.input, f"connection {c.source}.{c.output} -> {c.target}.{c.input}")
+        if source.causality != "output":
+            raise SystemFileError(f"connection {c.source}.{c.output} -> {c.target}.{c.input}: {c.source}.{c.output} "
+                              f"is a {source.causality}, not an output")
+        if target.causality != "input":
+            raise SystemFileError(f"connection {c.source}.{c.output} -> {c.target}.{c.input}: {c.target}.{c.input} "
+                              f"is a {target.causality}, not an input")
+        if source.type != target.type:
+            raise SystemFileError(f"connection {c.source}.{c.output} -> {c.target}.{c.input}: type {source.type} "
+                              f"does not match {target.type}")
+    driven = {(c.target, c.input) for c in system.connections}
+    for component in system.components.values():
+        for variable in component.model.modelVariables:
+            if variable.causality == "input" and (component.name, variable.name) not in driven \
+                    and variable.name not in component.parameters:
+                system.warnings.append(f"input {component.name}.{variable.name} is not connected; "
+                                       f"it keeps its start value {variable.start}")
+    if system.step_size is not None and not system.step_size > 0:
+        raise SystemFileError(f"step size {system.step_size} must be > 0")
+
+
+def _variables(component):
+    return {v.name: v for v in component.model.modelVariables}
+
+
+def _variable_of(system, component_name, variable_name, where):
+    component = system.components.get(component_name)
+    if component is None:
+        raise SystemFileError(f"{where}: unknown component {component_name!r}")
+    variable = _variables(component).get(variable_name)
+    if variable is None:
+        raise SystemFileError(f"{where}: component {component_name} has no variable {variable_name!r}")
+    return variable
+
+
+def _number(component, name, value):
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise SystemFileError(f"component {component}: parameter {name} = {value!r} is not a number") from None
+    if not math.isfinite(number):
+        raise SystemFileError(f"component {component}: parameter {name} = {value!r} is not finite")
+    return number
+
+
+def apply_overrides(system, assignments):
+    """--set component.parameter=value overrides, checked like the bindings."""
+    for assignment in assignments:
+        target, sep, value = assignment.partition("=")
+        component_name, dot, name = target.partition(".")
+        if not sep or not dot:
+            raise SystemFileError(f"--set {assignment!r}: expected component.parameter=value")
+        component = system.components.get(component_name)
+        if component is None:
+            raise SystemFileError(f"--set {assignment!r}: unknown component {component_name!r}")
+        variable = _variables(component).get(name)
+        if variable is None or variable.causality not in ("parameter", "input"):
+            raise SystemFileError(f"--set {assignment!r}: {component_name} has no parameter {name!r}")
+        _number(component_name, name, value)
+        component.parameters[name] = value
