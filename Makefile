@@ -15,6 +15,9 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/seacosim demo --output results
 
+fmus: $(STAMP)
+	$(BIN)/python build/build_fmus.py
+
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 

@@ -1,12 +1,15 @@
-"""The main job: MEDUSA homing from the paper's worst case chi0w with the switching law and the
-Fourier laws for lambda = 0.05, 0.50, 0.95; writes a metrics table and a trajectory plot."""
+"""The main job: build the FMUs and co-simulate the MEDUSA Fourier homing system from the
+paper's worst case chi0w (CSV, PNG, metrics); then the batch engine's table of the switching
+law and the Fourier laws for lambda = 0.05, 0.50, 0.95 with their trajectories."""
 
 import csv
 from pathlib import Path
 
 import numpy as np
 
+from seacosim.fmu_build import COMPONENTS, build_fmu
 from orchestration.batch import simulate_batch
+from orchestration.cosim import run_system
 from orchestration.closed_loop import TRAJECTORY_COLUMNS, HomingSetup
 from orchestration.homing import CHI0_WORST, law_coefficients, simulate_one, summary
 from orchestration.metrics import standardised_costs
@@ -18,6 +21,17 @@ RUNS = (("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0
 def run_demo(output="results", setup=HomingSetup()):
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
+    for name in COMPONENTS:
+        print(f"built {build_fmu(name)}")
+    csv_path, png_path = output / "medusa_fourier.csv", output / "medusa_fourier.png"
+    metrics = run_system("medusa_fourier", output=csv_path, plot=png_path)
+    print(f"\nco-simulation of the FMUs, system medusa_fourier (FourierHoming, lambda = 0.05), Gauss-Seidel:")
+    print("\n".join(f"  {key:8s} {value}" for key, value in metrics.items()))
+    print(f"wrote {csv_path} and {png_path}\n")
+    homing_table(output, setup)
+
+
+def homing_table(output, setup):
     rows, curves = [], {}
     for law, lam in RUNS:
         coeffs = law_coefficients(law, lam)

@@ -14,8 +14,10 @@ An FMU that reports an error stops the run; the rows up to that time are kept an
 names the FMU, the time and the status.
 """
 
+import atexit
 import csv
 import shutil
+from pathlib import Path
 
 from ctypes import byref
 
@@ -47,23 +49,17 @@ class Instance:
         self.outputs = [v for v in self.model.modelVariables if v.causality == "output"]
         self.output_vrs = [v.valueReference for v in self.outputs]
         self.log = []
-        self.unzipdir = extract(str(component.fmu))
+        self.unzipdir = extracted(component.fmu)
         self.fmu = FMU2Slave(
             guid=self.model.guid,
             unzipDirectory=self.unzipdir,
             modelIdentifier=self.model.coSimulation.modelIdentifier,
             instanceName=component.name,
         )
-        # the FMU's messages come to self.log (fmpy's proxy formats the variadic C call)
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self.callbacks.allocateMemory = defaultCallbacks.allocateMemory
-        self.callbacks.freeMemory = defaultCallbacks.freeMemory
-        addLoggerProxy(byref(self.callbacks))
-        self.fmu.instantiate(callbacks=self.callbacks, loggingOn=True)
+        _INSTANCES[self.name] = self
+        self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
 
-    def _log(self, env, instance, status, category, message):
-        text = message.decode(errors="replace") if message else ""
+    def record(self, status, text):
         self.log.append(f"[{STATUS.get(status, status)}] {text}")
         if status >= 1:
             print(f"{self.name}: [{STATUS.get(status, status)}] {text}")
@@ -99,7 +95,53 @@ class Instance:
         except FMICallException:
             pass
         self.fmu.freeInstance()
-        shutil.rmtree(self.unzipdir, ignore_errors=True)
+        _INSTANCES.pop(self.name, None)
+
+
+# fmpy's native proxy, which formats the variadic C logger call, holds one Python logger for
+# the process: it routes each message to its Instance by the instance name the FMU passes.
+_INSTANCES = {}
+_CALLBACKS = []
+
+
+def _route(env, instance_name, status, category, message):
+    name = instance_name.decode(errors="replace") if instance_name else ""
+    text = message.decode(errors="replace") if message else ""
+    target = _INSTANCES.get(name)
+    if target is not None:
+        target.record(status, text)
+    else:
+        print(f"{name}: [{STATUS.get(status, status)}] {text}")
+
+
+def _callbacks():
+    if not _CALLBACKS:
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(_route)
+        callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(byref(callbacks))
+        _CALLBACKS.append(callbacks)
+    return _CALLBACKS[0]
+
+
+_EXTRACTED = {}
+
+
+def extracted(fmu):
+    """The folder an FMU is extracted to, once per process and FMU file.
+
+    pythonfmu FMUs leave their Python modules loaded in the interpreter after freeInstance,
+    and those modules read their data files from the extracted folder; so the folder lives
+    as long as the process and is shared by every instance of the same file.
+    """
+    path = Path(fmu).resolve()
+    key = (path, path.stat().st_mtime_ns)
+    if key not in _EXTRACTED:
+        _EXTRACTED[key] = extract(str(path))
+        if len(_EXTRACTED) == 1:
+            atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in _EXTRACTED.values()])
+    return _EXTRACTED[key]
 
 
 def feedthrough(model):

@@ -64,7 +64,7 @@ def cmd_demo(args):
 
 
 def cmd_build(args):
-    from build.build_fmus import COMPONENTS, build_fmu
+    from seacosim.fmu_build import COMPONENTS, build_fmu
 
     for name in args.names or COMPONENTS:
         if name not in COMPONENTS:

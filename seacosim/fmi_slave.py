@@ -99,6 +99,10 @@ class CheckedSlave(Fmi2Slave):
         self.invalid[name] = reason
         self.log(f"{reason}; the value is not taken and doStep is refused until it is set again", Fmi2Status.error)
 
+    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
+        # the FMI logger takes the message as a printf format: a literal % must be doubled
+        super().log(msg.replace("%", "%%"), status, category, debug)
+
     def output(self, name):
         """The value of output `name`; wrappers whose outputs feed through from inputs override it."""
         return getattr(self, name)

@@ -18,3 +18,12 @@ def table_b8():
 @pytest.fixture(scope="session")
 def chi0w():
     return np.array(CHI0_WORST)
+
+
+@pytest.fixture(scope="session")
+def fmus(tmp_path_factory):
+    """All FMUs, built from this checkout into a temporary folder: {name: path}."""
+    from seacosim.fmu_build import COMPONENTS, build_fmu
+
+    folder = tmp_path_factory.mktemp("fmus")
+    return {name: build_fmu(name, folder) for name in COMPONENTS}
