@@ -103,6 +103,10 @@ class CheckedSlave(Fmi2Slave):
         # the FMI logger takes the message as a printf format: a literal % must be doubled
         super().log(msg.replace("%", "%%"), status, category, debug)
 
+    def get_real(self, vrs):
+        with np.errstate(all="ignore"):  # a non-finite output is reported by doStep
+            return super().get_real(vrs)
+
     def output(self, name):
         """The value of output `name`; wrappers whose outputs feed through from inputs override it."""
         return getattr(self, name)

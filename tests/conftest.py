@@ -27,3 +27,11 @@ def fmus(tmp_path_factory):
 
     folder = tmp_path_factory.mktemp("fmus")
     return {name: build_fmu(name, folder) for name in COMPONENTS}
+
+
+@pytest.fixture(scope="session")
+def built_fmus():
+    """The FMUs in build/fmus/, where the shipped systems look for them."""
+    from seacosim.fmu_build import COMPONENTS, build_fmu
+
+    return {name: build_fmu(name) for name in COMPONENTS}

@@ -1,0 +1,206 @@
+"""Co-simulation of the FMUs from SSP system files: equal to the batch engine, swappable at the
+FMI boundary, equal to libcosim in Jacobi mode, and refused before the run when broken."""
+
+import csv
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from controllers.fourier_homing.model import fourier_law
+from orchestration.batch import simulate_batch
+from orchestration.cosim import SYSTEMS, run_system
+from orchestration.homing import CHI0_WORST, law_coefficients
+from orchestration.master import JACOBI, RunError, resolution_order, run
+from orchestration.system import SystemFileError, load_system
+from seacosim.fmu_build import ROOT
+
+FMU_DIR = ROOT / "build" / "fmus"
+
+
+def system_copy(tmp_path, name, edit=lambda text: text):
+    """A shipped system copied to tmp_path with its FMU paths made absolute, then edited."""
+    folder = tmp_path / name
+    shutil.copytree(SYSTEMS[name], folder)
+    ssd = folder / "SystemStructure.ssd"
+    ssd.write_text(edit(ssd.read_text().replace("../../../build/fmus/", f"{FMU_DIR}/")))
+    return folder
+
+
+@pytest.mark.parametrize("law, lam", [("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95), ("switching", None)])
+def test_gauss_seidel_cosimulation_equals_batch_engine(law, lam, built_fmus):
+    system = "medusa_fourier" if law == "fourier" else "medusa_switching"
+    sets = [f"Controller.lambda={lam}"] if lam is not None else []
+    cosim = run_system(system, sets)
+    batch = simulate_batch(law, CHI0_WORST, law_coefficients(law, lam))[0]
+    assert cosim["J_ISE"] == pytest.approx(batch[0], rel=1e-9)
+    assert cosim["J_E"] == pytest.approx(batch[1], rel=1e-9)
+    assert cosim["t_first"] == pytest.approx(batch[2] * 0.1) and cosim["t_stay"] == pytest.approx(batch[3] * 0.1)
+
+
+def test_swapping_the_law_is_one_component(built_fmus):
+    from lxml import etree
+
+    def parts(name):
+        root = etree.parse(str(SYSTEMS[name] / "SystemStructure.ssd")).getroot()
+        ns = {"ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription"}
+        components = {c.get("name"): etree.tostring(c) for c in root.iterfind(".//ssd:Component", ns)}
+        return components, etree.tostring(root.find(".//ssd:Connections", ns))
+
+    fourier, switching = parts("medusa_fourier"), parts("medusa_switching")
+    assert fourier[1] == switching[1]  # the same connections
+    differing = [name for name in fourier[0] if fourier[0][name] != switching[0][name]]
+    assert differing == ["Controller"]
+    assert set(fourier[0]) == set(switching[0])
+
+
+def test_libcosim_runs_the_system_file_unchanged_and_equals_jacobi(tmp_path, built_fmus):
+    n = 16000
+    path = tmp_path / "libcosim.npy"
+    subprocess.run([sys.executable, str(Path(__file__).with_name("libcosim_trajectory.py")),
+                    str(SYSTEMS["medusa_fourier"]), str(path), str(n)], check=True, capture_output=True)
+    theirs = np.load(path)
+    columns, rows = run(load_system(SYSTEMS["medusa_fourier"]), JACOBI)
+    ours = np.array(rows)[1:, [columns.index(f"Plant.{name}") for name in ("x", "y", "psi", "u", "v", "r")]]
+    assert theirs.shape == ours.shape == (n, 6)
+    # relative to each signal's range: the two differ by ulps from step 2 on (libcosim steps the
+    # FMUs from its own threads), which makes an elementwise ratio meaningless at zero crossings
+    scale = np.max(np.abs(ours), axis=0)
+    assert np.all(np.max(np.abs(theirs - ours), axis=0) / scale < 1e-9)
+    J_ISE = lambda xy: np.sum(xy[:-1, 0] ** 2 + xy[:-1, 1] ** 2) * 0.1  # noqa: E731
+    assert J_ISE(theirs) == pytest.approx(J_ISE(ours), rel=1e-9)
+
+
+def test_jacobi_delays_the_controller_by_one_step(built_fmus):
+    system = load_system(SYSTEMS["medusa_fourier"])
+    columns, rows = run(system, JACOBI, stop_time=100.0)
+    data = np.array(rows)
+    x, y, psi, a = (data[:, columns.index(c)] for c in ("Plant.x", "Plant.y", "Plant.psi", "Controller.a_port"))
+    theta = law_coefficients("fourier", 0.05)
+    law = np.array([fourier_law(*s, theta, 0.0, 0.0, -60.0, 60.0, 1)[0] for s in zip(x, y, psi)])
+    assert a[1:] == pytest.approx(law[:-1], abs=1e-9)  # the command of t_i is the law at t_(i-1)
+    assert np.max(np.abs(a[1:] - law[1:])) > 1.0  # and not the law at t_i
+    gauss_seidel = run_system("medusa_fourier")
+    jacobi = run_system("medusa_fourier", algorithm=JACOBI)
+    print(f"\nJacobi vs Gauss-Seidel from chi0w, lambda 0.05: J_ISE {jacobi['J_ISE'] / gauss_seidel['J_ISE'] - 1:+.3%}, "
+          f"J_E {jacobi['J_E'] / gauss_seidel['J_E'] - 1:+.3%}")
+    assert jacobi["J_ISE"] != gauss_seidel["J_ISE"]
+
+
+@pytest.mark.parametrize(
+    "edit, message",
+    [
+        (lambda t: t.replace("ThrusterPower.fmu", "NoSuchPower.fmu"), "component Power: FMU file not found"),
+        (lambda t: t.replace('startElement="Plant" startConnector="x"', 'startElement="Plnat" startConnector="x"'),
+         "unknown component 'Plnat'"),
+        (lambda t: t.replace('startConnector="psi" endElement="Controller" endConnector="psi"',
+                             'startConnector="heading" endElement="Controller" endConnector="psi"'),
+         "component Plant has no variable 'heading'"),
+        (lambda t: t.replace('startElement="Plant" startConnector="u" endElement="Power" endConnector="u"',
+                             'startElement="Power" startConnector="u" endElement="Plant" endConnector="u"'),
+         "Power.u is a input, not an output"),
+        (lambda t: t.replace('endElement="Power" endConnector="a"', 'endElement="Power" endConnector="E"'),
+         "Power.E is a output, not an input"),
+    ],
+)
+def test_broken_system_is_refused_before_the_run(tmp_path, built_fmus, edit, message):
+    folder = system_copy(tmp_path, "medusa_fourier", edit)
+    with pytest.raises(SystemFileError, match=message.replace("(", r"\(")):
+        load_system(folder)
+    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", str(folder)], capture_output=True, text=True)
+    assert done.returncode != 0 and message in done.stderr
+
+
+def test_type_mismatch_is_refused(tmp_path, built_fmus):
+    folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
+        'startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"',
+        'startElement="Plant" startConnector="x" endElement="Controller" endConnector="failed_thruster"'))
+    with pytest.raises(SystemFileError, match="failed_thruster is a parameter"):
+        load_system(folder)
+    system = load_system(SYSTEMS["medusa_fourier"])
+    integer_input = system.components["Controller"].model.modelVariables[0]
+    integer_input.type = "Integer"  # an Integer input fed by a Real output
+    from orchestration.system import check_system
+
+    system.components["Controller"].model.modelVariables = [integer_input] + [
+        v for v in system.components["Controller"].model.modelVariables[1:]]
+    system.components["Controller"].fmu = system.components["Controller"].fmu
+    with pytest.raises(SystemFileError, match="type Real does not match Integer"):
+        _check_connections_only(system)
+
+
+def _check_connections_only(system):
+    """check_system without re-reading the model descriptions from the FMU files."""
+    from orchestration import system as module
+
+    original = module.read_model_description
+    models = {c.name: c.model for c in system.components.values()}
+    module.read_model_description = lambda path: models[next(c.name for c in system.components.values() if str(c.fmu) == path)]
+    try:
+        module.check_system(system)
+    finally:
+        module.read_model_description = original
+
+
+def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, built_fmus):
+    loop = '<ssd:Connection startElement="Power" startConnector="P" endElement="Controller" endConnector="x"/>'
+    folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
+        '<ssd:Connection startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"/>', loop))
+    system = load_system(folder)
+    with pytest.raises(SystemFileError, match="algebraic loop under Gauss-Seidel: .*Controller.*Power"):
+        resolution_order(system)
+    columns, rows = run(system, JACOBI, stop_time=1.0)  # Jacobi has no loop to resolve
+    assert len(rows) == 11
+
+
+def test_unconnected_input_is_warned(tmp_path, built_fmus):
+    folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
+        '<ssd:Connection startElement="Plant" startConnector="r" endElement="Power" endConnector="r"/>', ""))
+    system = load_system(folder)
+    assert any("input Power.r is not connected" in w for w in system.warnings)
+
+
+def test_fmu_failure_midway_keeps_the_results_and_names_the_fmu(tmp_path, built_fmus):
+    output = tmp_path / "run.csv"
+    # thrust 280 times the paper's: the Euler step diverges within a second
+    with pytest.raises(RunError, match=r"FMU (Plant|Power) failed at t = [0-9.]+ s with status Discard: .*non-finite") \
+            as error:
+        run_system("medusa_fourier", ["Plant.K=1"], output=output)
+    assert error.value.time > 0.0
+    with open(output) as f:
+        rows = list(csv.reader(f))
+    assert rows[0][0] == "time" and float(rows[-1][0]) == pytest.approx(error.value.time)
+    assert len(rows) == round(error.value.time / 0.1) + 2  # header + t_0 .. t_fail
+
+
+def test_cli_run_writes_cross_check_csv_plot_and_metrics(tmp_path, built_fmus):
+    output, plot = tmp_path / "run.csv", tmp_path / "run.png"
+    done = subprocess.run(
+        [sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--set", "Controller.lambda=0.5",
+         "--stop-time", "200", "--output", str(output), "--plot", str(plot), "--json"],
+        capture_output=True, text=True, check=True,
+    )
+    import json
+
+    metrics = json.loads(done.stdout.strip().splitlines()[-1])
+    assert set(metrics) == {"J_ISE", "J_E", "t_first", "t_stay", "R_f"}
+    header = output.read_text().splitlines()[0]
+    assert header.startswith('"time","') and '"Plant.x"' in header
+    assert plot.stat().st_size > 10_000
+    batch = simulate_batch("fourier", CHI0_WORST, law_coefficients("fourier", 0.5),
+                           setup=__import__("orchestration.closed_loop", fromlist=["HomingSetup"]).HomingSetup(n_steps=2000))
+    assert metrics["J_ISE"] == pytest.approx(batch[0, 0], rel=1e-9)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--set", "Controller.nope=1"], "Controller has no parameter 'nope'"),
+    (["--set", "Controller.lambda=abc"], "is not a number"),
+    (["--set", "Controller.lambda=0.33", "--stop-time", "1"], "FMU Controller failed at t = 0 s"),
+])
+def test_cli_run_reports_bad_input(argv, message, built_fmus):
+    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", *argv],
+                          capture_output=True, text=True)
+    assert done.returncode == 2 and message in done.stderr
