@@ -21,7 +21,7 @@ fmus: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-bench: $(STAMP)
+bench: fmus
 	for script in bench/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
 clean:

@@ -23,7 +23,8 @@ def resolve_system(name_or_path):
     return path
 
 
-def run_system(system_path, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, output=None, plot=None, R_f=5.0):
+def run_system(system_path, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, output=None, plot=None, R_f=5.0,
+               step_size=None):
     """Check, run and evaluate a system; returns the homing metrics (or the final time)."""
     system = load_system(resolve_system(system_path))
     apply_overrides(system, sets)
@@ -32,7 +33,7 @@ def run_system(system_path, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, out
     for path in (output, plot):
         if path:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
-    columns, rows = run(system, algorithm, stop_time=stop_time, output=output)
+    columns, rows = run(system, algorithm, stop_time=stop_time, step_size=step_size, output=output)
     if plot:
         if not any(c.model.modelName == "MedusaPlant" for c in system.components.values()):
             raise SystemFileError(f"--plot needs a MedusaPlant component in {system.name}")

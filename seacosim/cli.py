@@ -64,12 +64,9 @@ def cmd_demo(args):
 
 
 def cmd_build(args):
-    from seacosim.fmu_build import COMPONENTS, build_fmu
+    from seacosim.fmu_build import main as build_main
 
-    for name in args.names or COMPONENTS:
-        if name not in COMPONENTS:
-            raise ValueError(f"unknown FMU {name!r}; known: {', '.join(COMPONENTS)}")
-        print(build_fmu(name, args.output))
+    build_main([*args.names, "--output", args.output])
     return 0
 
 
@@ -102,7 +99,8 @@ def cmd_validate(args):
 def cmd_run(args):
     from orchestration.cosim import run_system
 
-    result = run_system(args.system, args.set, args.algorithm, args.stop_time, args.output, args.plot, args.R_f)
+    result = run_system(args.system, args.set, args.algorithm, args.stop_time, args.output, args.plot, args.R_f,
+                        args.step_size)
     print(json.dumps(result) if args.json else "\n".join(f"  {k:8s} {v}" for k, v in result.items()))
     return 0
 
@@ -135,7 +133,7 @@ def build_parser():
     demo.set_defaults(func=cmd_demo)
 
     build = sub.add_parser("build", help="build the FMUs into build/fmus/")
-    build.add_argument("names", nargs="*", help="FMUs to build (default: all)")
+    build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")
     build.add_argument("--output", default="build/fmus", help="folder for the .fmu files")
     build.set_defaults(func=cmd_build)
 
@@ -149,6 +147,7 @@ def build_parser():
                      help="override a parameter (repeatable)")
     run.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
     run.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
+    run.add_argument("--step-size", type=float, help="communication step in s (default: the SSD's OSP annotation)")
     run.add_argument("--output", help="result CSV (FMI cross-check format)")
     run.add_argument("--plot", help="PNG of trajectory, command and distance to the recovery point")
     run.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")

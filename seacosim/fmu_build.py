@@ -1,4 +1,5 @@
-"""Build the project's FMI 2.0 co-simulation FMUs with pythonfmu into build/fmus/.
+"""Build the project's FMI 2.0 co-simulation FMUs with pythonfmu into build/fmus/, and the
+shipped systems as self-contained .ssp archives into build/systems/.
 
 What the build adds to pythonfmu's output:
 - the component's Python code is bundled under a package named after a hash of its sources
@@ -180,6 +181,27 @@ def complete_model_description(root, ports, digest):
         ET.SubElement(initial, "Unknown", index=unknown.get("index"))
 
 
+def pack_system(folder, fmu_dir=DEFAULT_OUTPUT, output=None):
+    """A self-contained .ssp of a system folder: its SSD and .ssv files with the FMUs under
+    resources/, for tools that take one archive (fmpy's simulate_ssp, OMSimulator, ...)."""
+    folder = Path(folder)
+    output = Path(output or ROOT / "build" / "systems" / f"{folder.name}.ssp")
+    output.parent.mkdir(parents=True, exist_ok=True)
+    ssd = (folder / "SystemStructure.ssd").read_text()
+    sources = sorted(set(re.findall(r'source="([^"]+\.fmu)"', ssd)))
+    with zipfile.ZipFile(output, "w", zipfile.ZIP_DEFLATED) as archive:
+        for source in sources:
+            fmu = Path(fmu_dir) / Path(source).name
+            if not fmu.is_file():
+                raise FileNotFoundError(f"{folder.name}: {fmu} is not built (make fmus)")
+            ssd = ssd.replace(f'source="{source}"', f'source="resources/{fmu.name}"')
+            archive.write(fmu, f"resources/{fmu.name}")
+        archive.writestr("SystemStructure.ssd", ssd)
+        for parameter_set in sorted(folder.glob("*.ssv")):
+            archive.write(parameter_set, parameter_set.name)
+    return output
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help=f"FMUs to build, of {', '.join(COMPONENTS)} (default: all)")
@@ -190,6 +212,9 @@ def main(argv=None):
         parser.error(f"unknown FMU {', '.join(unknown)}; known: {', '.join(COMPONENTS)}")
     for name in args.names or COMPONENTS:
         print(build_fmu(name, args.output))
+    if not args.names:
+        for folder in sorted((ROOT / "orchestration" / "systems").iterdir()):
+            print(pack_system(folder, args.output))
 
 
 if __name__ == "__main__":

@@ -187,3 +187,12 @@ def test_fmu_state_restore_gives_a_bit_identical_replay(name, fmus):
     assert run(100, 100) == first
     inst.fmu.freeFMUstate(state)
     inst.free()
+
+
+@pytest.mark.parametrize("name", ["MedusaPlant", "ThrusterPower", "SwitchingHoming", "FourierHoming"])
+def test_component_readme_lists_every_port(name, fmus):
+    from seacosim import reference
+
+    text = (reference.FOLDERS[name] / "README.md").read_text()
+    for variable in read_model_description(str(fmus[name])).modelVariables:
+        assert f"| `{variable.name}` |" in text, f"{name} README lacks {variable.name}"
