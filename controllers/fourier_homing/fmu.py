@@ -4,8 +4,8 @@ import numpy as np
 
 from controllers.fourier_homing.coefficients import COLUMNS, TABLE_B8, theta_for_lambda
 from controllers.fourier_homing.model import fourier_law
-from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from controllers.homing_ports import HOMING_PORTS
+from seacosim.fmi_slave import PARAMETER, Port
 from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
 
 _ROW = dict(zip(COLUMNS[1:], theta_for_lambda(0.05)))
@@ -17,18 +17,7 @@ COEFFICIENT_PORTS = tuple(
 
 class FourierHoming(Fmi2Slave):
     description = "Fault-tolerant energy-aware Fourier-series homing law for MEDUSA (Cerrada et al. 2024, eqs. 23-26)"
-    ports = (
-        Port("x", INPUT, "m", "vehicle position along x"),
-        Port("y", INPUT, "m", "vehicle position along y"),
-        Port("psi", INPUT, "rad", "vehicle heading"),
-        Port("a_port", OUTPUT, "%", "portside thruster command", depends_on=("x", "y", "psi")),
-        Port("a_starboard", OUTPUT, "%", "starboard thruster command", depends_on=("x", "y", "psi")),
-        Port("x_r", PARAMETER, "m", "recovery point x"),
-        Port("y_r", PARAMETER, "m", "recovery point y"),
-        Port("failed_thruster", PARAMETER, "", "failed stern thruster: 1 starboard (drive port), 2 port", 1,
-             min=FAILED_STARBOARD, max=FAILED_PORT, integer=True),
-        Port("a_min", PARAMETER, "%", "lower command bound", -60.0, min=-100.0, max=100.0),
-        Port("a_max", PARAMETER, "%", "upper command bound", 60.0, min=-100.0, max=100.0),
+    ports = HOMING_PORTS + (
         Port("lambda", PARAMETER, "1", "weighting factor lambda: picks the Table B.8 row (coefficients = 0)", 0.05,
              min=0.0, max=1.0),
         Port("coefficients", PARAMETER, "", "0: the Table B.8 row for lambda, 1: the parameters b0 .. c5", 0,
