@@ -12,6 +12,7 @@ import numba
 import numpy as np
 
 from fmus.tortuga_allocation.model import (
+    gain_over_vectored,
     N_THRUSTERS,
     TortugaParams,
     feasible,
@@ -115,3 +116,70 @@ def best_configurations(beta, rho_mins=RHO_MINS, step_deg=1.0, p=TortugaParams()
             raise AssertionError(f"brute force and model disagree at beta {beta}, rho_min {rho_min}: {alpha}")
         result[float(rho_min)] = (alpha, float(v_g))
     return result
+
+
+def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_MINS, progress=True):
+    """The LUT over beta_d in [0, 90] deg and rho_min: a dict of arrays (see `save`)."""
+    from tqdm import tqdm
+
+    n_b, n_r = len(betas_deg), len(rho_mins)
+    alpha = np.full((n_b, n_r, N_THRUSTERS), np.nan)
+    v_g, gain, realised = (np.full((n_b, n_r), np.nan) for _ in range(3))
+    for k, beta_deg in enumerate(tqdm(betas_deg, desc="LUT beta_d", unit="beta", disable=not progress)):
+        beta = np.deg2rad(beta_deg)
+        for r, (rho_min, found) in enumerate(best_configurations(beta, rho_mins, step_deg, p).items()):
+            if found is not None:
+                alpha[k, r], v_g[k, r] = found
+                gain[k, r], realised[k, r] = gain_over_vectored(found[0], beta, p)
+    return {"beta_deg": np.asarray(betas_deg, float), "rho_min": np.asarray(rho_mins, float), "alpha": alpha,
+            "V_g": v_g, "gain": gain, "realised_gain": realised, "step_deg": np.float64(step_deg),
+            "params": np.array(p, dtype=float), "param_names": np.array(TortugaParams._fields)}
+
+
+def save(path, lut):
+    np.savez(path, **lut)
+
+
+def load(path):
+    with np.load(path) as data:
+        return {key: data[key] for key in data.files}
+
+
+def gain_table(lut):
+    """Rows like paper 2's Table 1: beta_d, rho_min, alpha_1..4 (deg), gain and realised gain (%)."""
+    rows = []
+    for k, beta in enumerate(lut["beta_deg"]):
+        for r, rho in enumerate(lut["rho_min"]):
+            alpha = np.rad2deg(lut["alpha"][k, r])
+            rows.append([beta, rho, *np.round(alpha, 1), 100 * lut["gain"][k, r], 100 * lut["realised_gain"][k, r]])
+    return ["beta_d_deg", "rho_min", "alpha_1_deg", "alpha_2_deg", "alpha_3_deg", "alpha_4_deg", "gain_pct",
+            "realised_gain_pct"], rows
+
+
+# the vehicle's mirror symmetries (positions of TortugaParams): about the x axis T1<->T2, T3<->T4,
+# alpha -> -alpha; about the y axis T1<->T4, T2<->T3, alpha -> pi - alpha
+_MIRROR_X = [1, 0, 3, 2]
+_MIRROR_Y = [3, 2, 1, 0]
+
+
+def lookup(lut, beta, rho_min):
+    """A start for the online optimiser at any beta_d (rad): the LUT's alpha for the smallest
+    tabulated rho_min >= rho_min (the largest there is above 1), linearly interpolated between the
+    bracketing beta_d rows, mapped from [0, 90] deg to the full circle by the mirror symmetries."""
+    b = np.rad2deg(float(np.arctan2(np.sin(beta), np.cos(beta))))  # (-180, 180]
+    flip_x, b = b < 0, abs(b)
+    flip_y, b = b > 90, (180.0 - b if b > 90 else b)
+    column = int(np.searchsorted(lut["rho_min"], rho_min - 1e-12))
+    column = min(column, len(lut["rho_min"]) - 1)
+    betas = lut["beta_deg"]
+    k = min(int(np.searchsorted(betas, b, side="right")) - 1, len(betas) - 2)
+    w = (b - betas[k]) / (betas[k + 1] - betas[k])
+    lo, hi = lut["alpha"][k, column], lut["alpha"][k + 1, column]
+    alpha = lo + w * np.arctan2(np.sin(hi - lo), np.cos(hi - lo))
+    if not np.all(np.isfinite(alpha)):
+        alpha = lo if np.all(np.isfinite(lo)) else hi
+    if flip_y:
+        alpha = np.pi - alpha[_MIRROR_Y]
+    if flip_x:
+        alpha = -alpha[_MIRROR_X]
+    return np.arctan2(np.sin(alpha), np.cos(alpha))

@@ -182,3 +182,35 @@ def allocate(tau, alpha, p):
     if peak > p.f_max:
         f = f * (p.f_max / peak)
     return f, T @ (at * f)
+
+
+def max_speed(alpha, beta, p):
+    """The largest steady speed exactly along beta_d with zero torque that thrusts |f_i| <= f_max
+    reach with the thrusters at alpha (linear damping: F_x = D_u u, F_y = D_v v). A linear
+    programme over (f, s); 0 if only s = 0 is feasible."""
+    from scipy.optimize import linprog
+
+    alpha = np.asarray(alpha, dtype=float)
+    T = configuration_matrix(alpha, p) * attenuations(alpha, p)
+    demand = np.array([p.D_u * np.cos(beta), p.D_v * np.sin(beta), 0.0])
+    A_eq = np.hstack([T, -demand[:, None]])
+    bounds = [(-p.f_max, p.f_max)] * N_THRUSTERS + [(0.0, None)]
+    result = linprog(c=[0.0] * N_THRUSTERS + [-1.0], A_eq=A_eq, b_eq=np.zeros(3), bounds=bounds, method="highs")
+    return float(result.x[-1]) if result.status == 0 else 0.0
+
+
+VECTORED = np.deg2rad([45.0, -45.0, 45.0, -45.0])  # the fixed 'vectored' layout of commercial ROVs
+
+
+def gain_over_vectored(alpha, beta, p):
+    """(gain, realised gain) of a steering configuration over the vectored layout at beta_d.
+
+    gain: f_max V_g(alpha), the speed along beta_d that all thrusters at full thrust give
+    (Table 1's measure), over the vectored layout's largest speed exactly along beta_d with zero
+    torque, minus 1. realised gain: the same ratio with the numerator also exactly along beta_d
+    with zero torque (what pinv allocation can realise), minus 1.
+    """
+    reference = max_speed(VECTORED, beta, p)
+    at = attenuations(np.asarray(alpha, dtype=float), p)
+    v_g = velocity_gain(*velocity_gains(np.asarray(alpha, dtype=float), at, p), beta)
+    return p.f_max * v_g / reference - 1.0, max_speed(alpha, beta, p) / reference - 1.0
