@@ -214,3 +214,49 @@ def gain_over_vectored(alpha, beta, p):
     at = attenuations(np.asarray(alpha, dtype=float), p)
     v_g = velocity_gain(*velocity_gains(np.asarray(alpha, dtype=float), at, p), beta)
     return p.f_max * v_g / reference - 1.0, max_speed(alpha, beta, p) / reference - 1.0
+
+
+def attenuation_jacobian(alpha, p):
+    """dAt_i / dalpha_k for one configuration alpha (4,): the derivative of the Gaussians,
+    d/dphi exp(-phi^2 / (2 sigma^2)) = -exp(...) phi / sigma^2."""
+    alpha = np.asarray(alpha, dtype=float)
+    theta, phi = tandem_angles(p), hull_angles(p)
+    s2 = p.delta**2 / (-2.0 * np.log(0.05))
+    s2h = p.delta_hull**2 / (-2.0 * np.log(0.05))
+    J = np.zeros((N_THRUSTERS, N_THRUSTERS))
+    for i in range(N_THRUSTERS):
+        h = alpha[i] + np.pi - phi[i]
+        J[i, i] += hull_attenuation(alpha[i], phi[i], p) * wrap(h) / s2h
+        for j in range(N_THRUSTERS):
+            if i != j:
+                P = pair_attenuation(alpha[i], alpha[j], theta[i, j], p)
+                J[i, i] += P * wrap(alpha[i] - theta[i, j]) / s2
+                J[i, j] += P * wrap(alpha[j] - theta[i, j]) / s2
+    return J
+
+
+def problem_gradients(alpha, beta, p):
+    """Analytic gradients over alpha (4,) of V_g (eq. 6), the direction error (eq. 7), the
+    torque (eq. 8) and rho (eq. 9): four vectors of 4, for SLSQP."""
+    alpha = np.asarray(alpha, dtype=float)
+    x, y = positions(p)
+    at = attenuations(alpha, p)
+    J = attenuation_jacobian(alpha, p)
+    c, s = np.cos(alpha), np.sin(alpha)
+    G_x, G_y = velocity_gains(alpha, at, p)
+    dG_x = (J.T @ c - at * s) / p.D_u
+    dG_y = (J.T @ s + at * c) / p.D_v
+    dV_g = dG_x * np.cos(beta) + dG_y * np.sin(beta)
+    d_err = (G_x * dG_y - G_y * dG_x) / (G_x * G_x + G_y * G_y)
+    arm = x * s - y * c
+    d_torque = p.f_max * (J.T @ arm + at * (x * c + y * s))
+    cb, sb = np.cos(beta), np.sin(beta)
+    D_l = 1.0 / (cb * cb / p.D_u + sb * sb / p.D_v)
+    D_t = 1.0 / (sb * sb / p.D_u + cb * cb / p.D_v)
+    cross, along = at * np.sin(alpha - beta), at * np.cos(alpha - beta)
+    sign = np.sign(cross)
+    d_across = (J.T @ (sign * np.sin(alpha - beta)) + sign * at * np.cos(alpha - beta)) / D_t
+    d_along = (J.T @ np.cos(alpha - beta) - at * np.sin(alpha - beta)) / D_l
+    across_v, along_v = np.sum(np.abs(cross)) / D_t, np.sum(along) / D_l
+    d_rho = (d_across * along_v - across_v * d_along) / along_v**2
+    return dV_g, d_err, d_torque, d_rho
