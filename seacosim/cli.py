@@ -63,6 +63,26 @@ def cmd_demo(args):
     return 0
 
 
+def cmd_lut(args):
+    import numpy as np
+
+    from controllers.tortuga_steering import lut
+    from fmus.tortuga_allocation.model import TortugaParams
+
+    if not 0 < args.step_deg <= 10:
+        raise ValueError(f"--step-deg must lie in (0, 10], got {args.step_deg}")
+    table = lut.generate(args.step_deg, TortugaParams())
+    lut.save(args.output, table)
+    gains = Path(args.output).with_suffix(".gains.csv")
+    lut.write_gain_table(gains, table)
+    columns, rows = lut.gain_table(table)
+    print(" ".join(f"{c:>12s}" for c in columns))
+    for row in rows:
+        print(" ".join(f"{v:12.1f}" for v in row))
+    print(f"mean gain {np.nanmean(table['gain']) * 100:.1f} %; wrote {args.output} and {gains}")
+    return 0
+
+
 def cmd_build(args):
     from seacosim.fmu_build import main as build_main
 
@@ -131,6 +151,11 @@ def build_parser():
     demo = sub.add_parser("demo", help="the main job: build the FMUs, co-simulate homing from chi0w, metrics and plots")
     demo.add_argument("--output", default="results", help="folder for the results (default results/)")
     demo.set_defaults(func=cmd_demo)
+
+    lut_cmd = sub.add_parser("lut", help="Tortuga: brute-force steering LUT and its gain table")
+    lut_cmd.add_argument("--step-deg", type=float, default=1.0, help="grid step of alpha_i in deg (default 1)")
+    lut_cmd.add_argument("--output", default="controllers/tortuga_steering/tortuga_lut.npz", help="LUT file (.npz)")
+    lut_cmd.set_defaults(func=cmd_lut)
 
     build = sub.add_parser("build", help="build the FMUs into build/fmus/")
     build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")

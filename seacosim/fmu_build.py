@@ -31,6 +31,10 @@ COMPONENTS = {
     "ThrusterPower": "fmus/thruster_power/fmu.py",
     "SwitchingHoming": "controllers/switching_homing/fmu.py",
     "FourierHoming": "controllers/fourier_homing/fmu.py",
+    "TortugaPlant": "fmus/tortuga_plant/fmu.py",
+    "TortugaAllocation": "fmus/tortuga_allocation/fmu.py",
+    "TortugaSteering": "controllers/tortuga_steering/fmu.py",
+    "TortugaVelocity": "controllers/tortuga_velocity/fmu.py",
 }
 # the packages an FMU bundles (only their .py and .csv files)
 BUNDLED = ("seacosim", "fmus", "controllers")
@@ -59,6 +63,9 @@ UNITS = {
     "V.s": ("MagneticFlux", {"kg": 1, "m": 2, "s": -2, "A": -1}, 1.0),
     "N.m/A": ("TorqueConstant", {"kg": 1, "m": 2, "s": -2, "A": -1}, 1.0),
     "kg/m3": ("Density", {"kg": 1, "m": -3}, 1.0),
+    "N.m": ("Torque", {"kg": 1, "m": 2, "s": -2}, 1.0),
+    "N.m/rad": ("TorsionalStiffness", {"kg": 1, "m": 2, "s": -2, "rad": -1}, 1.0),
+    "N.m.s/rad": ("RotationalDampingPerRadian", {"kg": 1, "m": 2, "s": -1, "rad": -1}, 1.0),
 }
 _IMPORT = re.compile(r"^(\s*)(from|import)\s+(" + "|".join(BUNDLED) + r")(\.|\s)", re.MULTILINE)
 
@@ -68,15 +75,15 @@ def bundled_sources(root=ROOT):
     files = {f"seacosim/{name}": (root / "seacosim" / name) for name in BUNDLED_SEACOSIM}
     for package in ("fmus", "controllers"):
         for path in sorted((root / package).rglob("*")):
-            if path.suffix in (".py", ".csv") and "__pycache__" not in path.parts:
+            if path.suffix in (".py", ".csv", ".npz") and "__pycache__" not in path.parts:
                 files[str(path.relative_to(root))] = path
-    return {rel: path.read_text() for rel, path in files.items()}
+    return {rel: path.read_bytes() for rel, path in files.items()}
 
 
 def build_hash(sources):
     digest = hashlib.sha256()
     for rel in sorted(sources):
-        digest.update(rel.encode() + b"\0" + sources[rel].encode() + b"\0")
+        digest.update(rel.encode() + b"\0" + sources[rel] + b"\0")
     return digest.hexdigest()[:12]
 
 
@@ -97,13 +104,13 @@ def build_fmu(name, output=DEFAULT_OUTPUT, root=ROOT):
     with tempfile.TemporaryDirectory(prefix=f"build_{name}_") as tmp:
         tmp = Path(tmp)
         package = tmp / prefix
-        for rel, text in sources.items():
+        for rel, data in sources.items():
             target = package / rel
             target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_text(private(text, prefix) if rel.endswith(".py") else text)
+            target.write_bytes(private(data.decode(), prefix).encode() if rel.endswith(".py") else data)
         (package / "__init__.py").write_text('"""Private copy of seacosim\'s component code for one FMU build."""\n')
         script = tmp / f"{name.lower()}_{digest}.py"
-        script.write_text(private(sources[COMPONENTS[name]], prefix))
+        script.write_text(private(sources[COMPONENTS[name]].decode(), prefix))
         sys.path.insert(0, str(tmp))
         try:
             fmu = FmuBuilder.build_FMU(

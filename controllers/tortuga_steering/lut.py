@@ -8,6 +8,8 @@ with the model's own functions (`fmus/tortuga_allocation/model.py`) and a numba 
 table entries, parallel over alpha_1. The winners are re-checked with the model itself.
 """
 
+import csv
+
 import numba
 import numpy as np
 
@@ -23,6 +25,9 @@ from fmus.tortuga_allocation.model import (
     tandem_angles,
 )
 
+from pathlib import Path
+
+SHIPPED = Path(__file__).with_name("tortuga_lut.npz")  # `seacosim lut` with the defaults writes it
 BETAS_DEG = np.arange(0.0, 90.1, 10.0)
 RHO_MINS = np.array([0.2, 0.4, 0.6, 0.8, 1.0])
 
@@ -140,7 +145,15 @@ def save(path, lut):
     np.savez(path, **lut)
 
 
-def load(path):
+def write_gain_table(path, lut):
+    columns, rows = gain_table(lut)
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(columns)
+        writer.writerows([[f"{v:.4g}" for v in row] for row in rows])
+
+
+def load(path=SHIPPED):
     with np.load(path) as data:
         return {key: data[key] for key in data.files}
 

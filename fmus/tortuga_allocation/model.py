@@ -260,3 +260,12 @@ def problem_gradients(alpha, beta, p):
     across_v, along_v = np.sum(np.abs(cross)) / D_t, np.sum(along) / D_l
     d_rho = (d_across * along_v - across_v * d_along) / along_v**2
     return dV_g, d_err, d_torque, d_rho
+
+
+def allocated_speed(alpha, beta, p):
+    """The steady speed along beta_d that pinv allocation (eq. 13) with saturation gives at full
+    thrust: tau along the damping-weighted direction of beta_d, scaled by `allocate` until a
+    thruster saturates; with linear damping u = F_x / D_u, v = F_y / D_v."""
+    demand = np.array([p.D_u * np.cos(beta), p.D_v * np.sin(beta), 0.0]) * 1e6  # far beyond f_max
+    _, realised = allocate(demand, alpha, p)
+    return float(realised[0] / p.D_u * np.cos(beta) + realised[1] / p.D_v * np.sin(beta))
