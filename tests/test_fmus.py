@@ -16,7 +16,7 @@ from fmpy.validation import validate_fmu
 
 from controllers.fourier_homing.model import fourier_law
 from fmus.medusa_plant.model import FAILED_STARBOARD, MedusaParams, step
-from seacosim.fmu_build import ROOT, build_fmu
+from seacosim.fmu_build import COMPONENTS, ROOT, build_fmu
 
 from fmu_helpers import instance
 
@@ -24,7 +24,7 @@ sys.path.insert(0, str(ROOT / "examples"))
 import standalone_fmus  # noqa: E402
 
 
-@pytest.mark.parametrize("name", ["MedusaPlant", "ThrusterPower", "SwitchingHoming", "FourierHoming"])
+@pytest.mark.parametrize("name", list(COMPONENTS))
 def test_model_description_is_complete_and_valid(name, fmus):
     assert validate_fmu(str(fmus[name])) == []
     md = read_model_description(str(fmus[name]))
@@ -189,10 +189,8 @@ def test_fmu_state_restore_gives_a_bit_identical_replay(name, fmus):
     inst.free()
 
 
-@pytest.mark.parametrize("name", ["MedusaPlant", "ThrusterPower", "SwitchingHoming", "FourierHoming"])
+@pytest.mark.parametrize("name", list(COMPONENTS))
 def test_component_readme_lists_every_port(name, fmus):
-    from seacosim import reference
-
-    text = (reference.FOLDERS[name] / "README.md").read_text()
+    text = (ROOT / COMPONENTS[name]).with_name("README.md").read_text()
     for variable in read_model_description(str(fmus[name])).modelVariables:
         assert f"| `{variable.name}` |" in text, f"{name} README lacks {variable.name}"

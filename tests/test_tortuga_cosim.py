@@ -1,0 +1,95 @@
+"""Tortuga driven along beta_d at full thrust: steering against the vectored layout in
+co-simulation of the FMUs, a beta_d step, and bad input."""
+
+import math
+
+import numpy as np
+import pytest
+from fmpy.fmi1 import FMICallException
+
+from fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed
+from orchestration.cosim import SYSTEMS
+from orchestration.master import run
+from orchestration.system import apply_overrides, load_system
+
+from fmu_helpers import instance
+
+
+def drive(system_name, sets, stop_time):
+    system = load_system(SYSTEMS[system_name])
+    apply_overrides(system, sets)
+    columns, rows = run(system, stop_time=stop_time)
+    return columns, np.array(rows)
+
+
+def steady_speed(columns, data, beta):
+    u, v = data[-1, columns.index("Plant.u")], data[-1, columns.index("Plant.v")]
+    return u * math.cos(beta) + v * math.sin(beta)
+
+
+@pytest.mark.parametrize("beta_deg", [0.0, 50.0])
+@pytest.mark.parametrize("rho_min", [0.2, 1.0])
+def test_steering_gain_in_cosimulation_is_what_the_allocation_predicts(beta_deg, rho_min, built_fmus):
+    beta = math.radians(beta_deg)
+    sets = [f"Controller.beta_d={beta}"]
+    vectored = steady_speed(*drive("tortuga_vectored", sets, 20.0), beta)
+    columns, data = drive("tortuga_steered", sets + [f"Steering.rho_min={rho_min}"], 20.0)
+    steered = steady_speed(columns, data, beta)
+    alpha = data[-1, [columns.index(f"Steering.alpha_{i}") for i in range(1, 5)]]
+    p = TortugaParams()
+    predicted = allocated_speed(alpha, beta, p) / allocated_speed(VECTORED, beta, p) - 1
+    measured = steered / vectored - 1
+    print(f"\nbeta_d {beta_deg:.0f} deg, rho_min {rho_min}: steady speed {steered:.4f} vs vectored {vectored:.4f} m/s, "
+          f"gain {100 * measured:.2f} % (allocation predicts {100 * predicted:.2f} %)")
+    assert measured == pytest.approx(predicted, abs=0.02)
+    assert measured > 0.0
+
+
+def test_beta_d_step_is_followed_without_chattering(built_fmus):
+    beta1 = math.radians(50.0)
+    sets = [f"Controller.beta_d_after={beta1}", "Controller.step_time=10", "Steering.rho_min=0.6"]
+    columns, data = drive("tortuga_steered", sets, 40.0)
+    t = data[:, 0]
+    alpha = data[:, [columns.index(f"Steering.alpha_{i}") for i in range(1, 5)]]
+    steps = np.diff(alpha, axis=0)
+    changes = np.count_nonzero(np.any(np.abs(steps) > 1e-12, axis=1))
+    reversals = sum(np.count_nonzero(np.diff(np.sign(s[np.abs(s) > 1e-12])) != 0) for s in steps.T)
+    psi = data[:, columns.index("Plant.psi")]
+    u, v = data[:, columns.index("Plant.u")], data[:, columns.index("Plant.v")]
+    course = np.arctan2(v, u)
+    after = t > 20.0
+    print(f"\nbeta_d step 0 -> 50 deg at 10 s: alpha changed at {changes} steps, {reversals} reversals; "
+          f"max |heading error| {math.degrees(np.max(np.abs(psi))):.3f} deg; course 10 s after the step "
+          f"{math.degrees(course[after][0]):.2f} deg")
+    assert changes <= 2 and reversals == 0  # one reconfiguration at t = 0 and one at the step
+    assert np.max(np.abs(psi)) < math.radians(2.0)
+    assert np.all(np.abs(course[after] - beta1) < math.radians(1.0))
+
+
+def test_bad_steering_input_is_refused_or_falls_back(built_fmus):
+    steering = instance(built_fmus["TortugaSteering"], "steering_bad")
+    steering.set(["beta_d"], [math.nan])
+    with pytest.raises(FMICallException):
+        steering.fmu.doStep(0.0, 0.05)
+    assert any("beta_d = nan" in line for line in steering.log)
+    steering.set(["beta_d"], [0.3])
+    for rho in (0.0, 2.0):
+        steering.set(["rho_min"], [rho])
+        assert any(f"rho_min = {rho}" in line and "outside" in line for line in steering.log)
+    steering.set(["rho_min"], [1.5])  # the bound itself is accepted and solved
+    steering.fmu.doStep(0.0, 0.05)
+    assert all(math.isfinite(a) for a in steering.get_outputs().values())
+    steering.free()
+
+
+def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
+    from controllers.tortuga_steering import fmu as steering_fmu
+    from controllers.tortuga_steering.lut import load, lookup
+    from controllers.tortuga_steering.optimise import Solution
+
+    monkeypatch.setattr(steering_fmu, "solve", lambda *args, **kw: Solution(np.zeros(4), 0.0, False, False, 1, 0.0))
+    slave = steering_fmu.TortugaSteering(instance_name="unit")
+    slave.initialize()
+    slave.beta_d, slave.rho_min = 0.4, 0.7
+    assert [slave.output(f"alpha_{i}") for i in range(1, 5)] == pytest.approx(lookup(load(), 0.4, 0.7))
+    assert any("no feasible configuration" in m.msg and "LUT value is kept" in m.msg for m in slave.log_queue)

@@ -1,0 +1,81 @@
+"""Tortuga steering: brute-force LUT (paper 2, Table 1) and online optimisation."""
+
+import numpy as np
+import pytest
+
+from controllers.tortuga_steering import lut
+from controllers.tortuga_steering.optimise import TOLERANCES, evaluate, solve, within_tolerances
+from fmus.tortuga_allocation.model import TortugaParams, feasible
+
+TABLE_1_BETA_0 = {0.2: 38.6, 0.4: 31.1, 0.6: 21.2, 0.8: 9.9, 1.0: 0.0}
+
+
+def test_lut_reproduces_table_1_at_beta_0_without_interaction():
+    p = TortugaParams(max_at=0.0, max_at_hull=0.0)
+    found = lut.best_configurations(0.0, p=p)
+    for rho_min, expected in TABLE_1_BETA_0.items():
+        alpha, v_g = found[rho_min]
+        gain = 100 * (np.sum(np.cos(alpha)) / (4 * np.cos(np.pi / 4)) - 1)  # MODEL-NOTES, paper 2, item 1
+        assert gain == pytest.approx(expected, abs=0.2), (rho_min, np.rad2deg(alpha))
+        assert v_g * p.D_u == pytest.approx(np.sum(np.cos(alpha)))
+
+
+def test_brute_force_kernel_equals_plain_numpy_evaluation():
+    """On a 15-degree grid the numba search and the model evaluated on the whole grid agree."""
+    p, beta, step = TortugaParams(), np.deg2rad(30.0), 15.0
+    grid = beta + np.deg2rad(np.arange(-60.0, 60.0 + step / 2, step))
+    mesh = np.stack(np.meshgrid(grid, grid, grid, grid, indexing="ij"), axis=-1).reshape(-1, 4)
+    v_g, ok = feasible(mesh, beta, 0.0, p)
+    found = lut.best_configurations(beta, [0.0], step, p)[0.0]
+    assert found is not None and found[1] == pytest.approx(np.max(v_g[ok]), rel=1e-12)
+
+
+def test_shipped_lut_row_is_what_the_search_finds():
+    table = lut.load()
+    beta_deg = 50.0
+    k = list(table["beta_deg"]).index(beta_deg)
+    found = lut.best_configurations(np.deg2rad(beta_deg), table["rho_min"], float(table["step_deg"]))
+    for r, rho in enumerate(table["rho_min"]):
+        assert found[float(rho)][0] == pytest.approx(table["alpha"][k, r], abs=1e-12)
+
+
+def test_lookup_covers_the_circle_by_symmetry():
+    table, p = lut.load(), TortugaParams()
+    for beta_deg in (50.0, 130.0, -50.0, -130.0):
+        alpha = lut.lookup(table, np.deg2rad(beta_deg), 0.2)
+        v_g, ok = feasible(alpha, np.deg2rad(beta_deg), 0.2, p)
+        assert ok and v_g == pytest.approx(table["V_g"][5, 0], rel=1e-12)
+
+
+def test_cobyla_never_worse_than_its_lut_start_and_respects_constraints():
+    table, p = lut.load(), TortugaParams()
+    rng = np.random.default_rng(11)
+    solved = 0
+    for _ in range(25):
+        beta, rho_min = rng.uniform(-np.pi, np.pi), rng.uniform(0.15, 1.0)
+        start = lut.lookup(table, beta, rho_min)
+        result = solve(beta, rho_min, start, p)
+        v0, ok0 = within_tolerances(start, beta, rho_min, p)
+        if ok0:
+            assert result.feasible and result.V_g >= v0 - 1e-12
+        if result.feasible:
+            solved += 1
+            assert np.all(evaluate(result.alpha, beta, rho_min, p)[1] <= TOLERANCES)
+    assert solved >= 20
+
+
+def test_cobyla_at_a_lut_point_keeps_or_improves_the_entry():
+    table, p = lut.load(), TortugaParams()
+    for k, r in ((0, 0), (5, 0), (5, 4), (9, 2)):
+        beta, rho = np.deg2rad(table["beta_deg"][k]), table["rho_min"][r]
+        result = solve(beta, rho, table["alpha"][k, r], p)
+        assert result.feasible and result.V_g >= table["V_g"][k, r] - 1e-12
+
+
+def test_slsqp_with_analytic_gradients_solves_the_same_problems():
+    table, p = lut.load(), TortugaParams()
+    rng = np.random.default_rng(5)
+    for _ in range(5):
+        beta, rho_min = rng.uniform(0, np.pi / 2), rng.uniform(0.2, 1.0)
+        result = solve(beta, rho_min, lut.lookup(table, beta, rho_min), p, "slsqp")
+        assert result.feasible
