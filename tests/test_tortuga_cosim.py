@@ -93,3 +93,18 @@ def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
     slave.beta_d, slave.rho_min = 0.4, 0.7
     assert [slave.output(f"alpha_{i}") for i in range(1, 5)] == pytest.approx(lookup(load(), 0.4, 0.7))
     assert any("no feasible configuration" in m.msg and "LUT value is kept" in m.msg for m in slave.log_queue)
+
+
+def test_hysteresis_holds_alpha_while_beta_d_wobbles():
+    from controllers.tortuga_steering import fmu as steering_fmu
+
+    slave = steering_fmu.TortugaSteering(instance_name="wobble")
+    slave.initialize()
+    slave.rho_min = 0.6
+    seen = set()
+    for k in range(200):
+        slave.beta_d = math.radians(30.0 + 1.5 * math.sin(0.3 * k))  # within the 2-degree hysteresis
+        seen.add(tuple(slave.output(f"alpha_{i}") for i in range(1, 5)))
+    assert len(seen) == 1
+    slave.beta_d = math.radians(33.0)  # beyond it: a new configuration
+    assert tuple(slave.output(f"alpha_{i}") for i in range(1, 5)) not in seen

@@ -1,7 +1,8 @@
 """MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI 2.0 co-simulation ports."""
 
 from fmus.medusa_plant.model import FAILED_NONE, FAILED_PORT, MedusaParams, saturate, step
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from fmus.plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
+from seacosim.fmi_slave import INPUT, PARAMETER, Port
 from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
 
 _P = MedusaParams()
@@ -27,14 +28,8 @@ class MedusaPlant(Fmi2Slave):
     ports = (
         Port("a_port", INPUT, "%", "portside thruster command, percent of n_max"),
         Port("a_starboard", INPUT, "%", "starboard thruster command, percent of n_max"),
-        Port("current_x", INPUT, "m/s", "constant ocean current along the inertial x axis"),
-        Port("current_y", INPUT, "m/s", "constant ocean current along the inertial y axis"),
-        Port("x", OUTPUT, "m", "position along the inertial x axis"),
-        Port("y", OUTPUT, "m", "position along the inertial y axis"),
-        Port("psi", OUTPUT, "rad", "heading, angle of the body x axis to the inertial x axis"),
-        Port("u", OUTPUT, "m/s", "surge speed in the body frame"),
-        Port("v", OUTPUT, "m/s", "sway speed in the body frame"),
-        Port("r", OUTPUT, "rad/s", "yaw rate"),
+        *CURRENT_INPUTS,
+        *POSE_OUTPUTS,
         Port("x0", PARAMETER, "m", "initial x", 70.26),
         Port("y0", PARAMETER, "m", "initial y", 70.26),
         Port("psi0", PARAMETER, "rad", "initial heading", 5.14),

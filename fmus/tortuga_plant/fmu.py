@@ -1,7 +1,8 @@
 """TortugaPlant FMU: the horizontal 3-DOF Tortuga model of model.py behind FMI ports."""
 
 from fmus.tortuga_plant.model import TortugaPlantParams, step
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from fmus.plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
+from seacosim.fmi_slave import INPUT, PARAMETER, Port
 from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
 
 _P = TortugaPlantParams()
@@ -20,14 +21,8 @@ class TortugaPlant(Fmi2Slave):
         Port("F_x", INPUT, "N", "surge force in the body frame"),
         Port("F_y", INPUT, "N", "sway force in the body frame"),
         Port("N_z", INPUT, "N.m", "yaw moment"),
-        Port("current_x", INPUT, "m/s", "constant current along the inertial x axis"),
-        Port("current_y", INPUT, "m/s", "constant current along the inertial y axis"),
-        Port("x", OUTPUT, "m", "position along the inertial x axis"),
-        Port("y", OUTPUT, "m", "position along the inertial y axis"),
-        Port("psi", OUTPUT, "rad", "heading"),
-        Port("u", OUTPUT, "m/s", "surge speed"),
-        Port("v", OUTPUT, "m/s", "sway speed"),
-        Port("r", OUTPUT, "rad/s", "yaw rate"),
+        *CURRENT_INPUTS,
+        *POSE_OUTPUTS,
         Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1, integer=True),
     ) + PARAMETER_PORTS
 
