@@ -78,6 +78,8 @@ class Instance:
                 self.fmu.setInteger(vrs, [int(float(v)) for v in vals])
             elif kind == "Boolean":
                 self.fmu.setBoolean(vrs, [str(v).lower() in ("1", "true") for v in vals])
+            elif kind == "String":
+                self.fmu.setString(vrs, [str(v) for v in vals])
             else:
                 raise SystemFileError(f"component {self.name}: variables of type {kind} are not supported")
 

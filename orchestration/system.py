@@ -134,7 +134,8 @@ def check_system(system):
                 raise SystemFileError(f"component {component.name}: parameter binding names unknown variable {name!r}")
             if variable.causality not in ("parameter", "input") and variable.variability != "tunable":
                 raise SystemFileError(f"component {component.name}: {name} is a {variable.causality}, it cannot be set")
-            _number(component.name, name, value)
+            if variable.type != "String":
+                _number(component.name, name, value)
     for c in system.connections:
         source = _variable_of(system, c.source, c.output, f"connection {c.source}.{c.output} -> {c.target}.{c.input}")
         target = _variable_of(system, c.target, c.input, f"connection {c.source}.{c.output} -> {c.target}.{c.input}")
@@ -195,5 +196,6 @@ def apply_overrides(system, assignments):
         variable = _variables(component).get(name)
         if variable is None or variable.causality not in ("parameter", "input"):
             raise SystemFileError(f"--set {assignment!r}: {component_name} has no parameter {name!r}")
-        _number(component_name, name, value)
+        if variable.type != "String":
+            _number(component_name, name, value)
         component.parameters[name] = value

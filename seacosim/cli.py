@@ -83,6 +83,54 @@ def cmd_lut(args):
     return 0
 
 
+def cmd_optimise(args):
+    import numpy as np
+
+    from controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
+    from orchestration.executor import executor
+    from orchestration.optimise import GASettings, optimise
+
+    settings = GASettings(lam=args.lam, population=args.population, generations=args.generations,
+                          tolerance=args.tolerance, n_ics=args.ics)
+    if not 0.0 < args.lam < 1.0:
+        raise ValueError(f"--lambda must lie in (0, 1), got {args.lam}")
+    seed = None
+    if args.seed_theta == "b8":
+        seed = theta_for_lambda(args.lam)
+    elif args.seed_theta:
+        seed = np.array([float(v) for v in args.seed_theta.split(",")])
+        if seed.shape != (11,):
+            raise ValueError(f"--seed-theta takes 11 numbers b0,b1,c1,...,b5,c5 (or b8), got {seed.size}")
+    checkpoint = args.checkpoint or f"optimise_lambda_{args.lam:.2f}.ckpt"
+    if args.scheduler:
+        with executor(args.scheduler) as pool:
+            result = optimise(settings, seed, checkpoint, map_fn=pool.map)
+    else:  # the batch engine's threads already use every core
+        result = optimise(settings, seed, checkpoint)
+    rows = load_table(args.output) if Path(args.output).is_file() else {}
+    rows[round(args.lam, 6)] = result.theta
+    write_table(args.output, rows, comment=f"Fourier homing coefficients optimised by `seacosim optimise` (GA, "
+                f"population {settings.population}, {result.generations} generations, {settings.n_ics} initial conditions)")
+    print(f"J_max {result.J_max:.6g}" + (f" (seed {result.seed_J_max:.6g})" if seed is not None else "")
+          + f" after {result.generations} generations; wrote lambda {args.lam:.2f} to {args.output}")
+    return 0
+
+
+def cmd_sweep(args):
+    from orchestration.executor import executor, sweep
+    from orchestration.sweep import lambda_sweep, write_sweep
+
+    with executor(args.scheduler) as pool:
+        rows = lambda_sweep(args.table, lambda fn, points: sweep(fn, points, pool))
+    folder = write_sweep(rows, args.output, args.table)
+    print(f"{'lambda':>6s} {'J_ISE std':>10s} {'J_E std':>8s} {'J_Tot std':>10s} {'IF_ISE':>7s} {'IF_E':>6s} {'IF_Tot':>7s}")
+    for r in rows:
+        print(f"{r['lambda']:6.2f} {r['J_ISE_std']:10.3f} {r['J_E_std']:8.3f} {r['J_Tot_std']:10.3f} "
+              f"{r['IF_ISE']:7.2f} {r['IF_E']:6.2f} {r['IF_Tot']:7.2f}")
+    print(f"wrote {folder}/lambda_sweep.csv, pareto_front.png, improvement_factors.png, control_action.png")
+    return 0
+
+
 def cmd_build(args):
     from seacosim.fmu_build import main as build_main
 
@@ -156,6 +204,25 @@ def build_parser():
     lut_cmd.add_argument("--step-deg", type=float, default=1.0, help="grid step of alpha_i in deg (default 1)")
     lut_cmd.add_argument("--output", default="controllers/tortuga_steering/tortuga_lut.npz", help="LUT file (.npz)")
     lut_cmd.set_defaults(func=cmd_lut)
+
+    opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law for one lambda (paper 1, eq. 22)")
+    opt.add_argument("--lambda", dest="lam", type=float, required=True, help="weighting factor lambda in (0, 1)")
+    opt.add_argument("--generations", type=int, default=1000, help="at most this many generations (default 1000)")
+    opt.add_argument("--population", type=int, default=200, help="population size (default 200)")
+    opt.add_argument("--tolerance", type=float, default=1e-4, help="stop when the best J_max improves less (relative)")
+    opt.add_argument("--ics", type=int, default=100, help="Monte-Carlo initial conditions (default 100)")
+    opt.add_argument("--seed-theta", help="11 numbers b0,b1,c1,...,c5, or b8 for Table B.8's row for lambda")
+    opt.add_argument("--checkpoint", help="checkpoint file, written each generation and resumed from")
+    opt.add_argument("--output", default="coefficients.csv", help="coefficient table (Table B.8 format) to write")
+    opt.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: this machine)")
+    opt.set_defaults(func=cmd_optimise)
+
+    sw = sub.add_parser("sweep", help="lambda sweep of a coefficient table from chi0w: Table 3, Figs. 5a, 5b, 6")
+    sw.add_argument("--table", default=str(Path(__file__).resolve().parent.parent / "controllers/fourier_homing/table_b8.csv"),
+                    help="coefficient table (default Table B.8)")
+    sw.add_argument("--output", default="results/sweep", help="folder for the table and plots")
+    sw.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: local processes)")
+    sw.set_defaults(func=cmd_sweep)
 
     build = sub.add_parser("build", help="build the FMUs into build/fmus/")
     build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")

@@ -24,7 +24,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
@@ -42,7 +42,12 @@ class Port(NamedTuple):
     min: Optional[float] = None
     max: Optional[float] = None
     integer: bool = False
+    text: bool = False  # a String parameter (a file name, say)
     depends_on: tuple = ()  # an output's direct feedthrough: the inputs it depends on at the same instant
+
+
+def _typed(port, value):
+    return str(value) if port.text else int(value) if port.integer else float(value)
 
 
 class CheckedSlave(Fmi2Slave):
@@ -57,11 +62,11 @@ class CheckedSlave(Fmi2Slave):
         self.invalid = {}  # port name -> reason, while an unusable value is pending
         self.warned = []
         for port in self.ports:
-            setattr(self, port.name, int(port.start) if port.integer else float(port.start))
+            setattr(self, port.name, _typed(port, port.start))
             self.register_variable(self._variable(port))
 
     def _variable(self, port):
-        kind = Integer if port.integer else Real
+        kind = String if port.text else Integer if port.integer else Real
         if port.kind == OUTPUT:
             return kind(
                 port.name,
@@ -73,7 +78,7 @@ class CheckedSlave(Fmi2Slave):
             )
         causality = Fmi2Causality.input if port.kind == INPUT else Fmi2Causality.parameter
         variability = Fmi2Variability.fixed if port.kind == PARAMETER else (
-            Fmi2Variability.discrete if port.integer else Fmi2Variability.continuous
+            Fmi2Variability.discrete if port.integer or port.text else Fmi2Variability.continuous
         )
         return kind(
             port.name,
@@ -86,8 +91,11 @@ class CheckedSlave(Fmi2Slave):
         )
 
     def _set(self, port, value):
-        value = int(value) if port.integer else float(value)
-        if not math.isfinite(value):
+        value = _typed(port, value)
+        if port.text:
+            self.invalid.pop(port.name, None)
+            setattr(self, port.name, value)
+        elif not math.isfinite(value):
             self._refuse(port.name, f"{port.name} = {value} is not a finite number")
         elif (port.min is not None and value < port.min) or (port.max is not None and value > port.max):
             self._refuse(port.name, f"{port.name} = {value} is outside [{port.min}, {port.max}] {port.unit}")

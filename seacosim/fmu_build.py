@@ -149,7 +149,7 @@ def complete_model_description(root, ports, digest):
     root.set("version", f"{__version__}+{digest}")
     root.find("CoSimulation").set("needsExecutionTool", "false")
     by_name = {port.name: port for port in ports}
-    units = sorted({port.unit for port in ports if not port.integer})
+    units = sorted({port.unit for port in ports if not (port.integer or port.text)})
     children = list(root)
     position = children.index(root.find("CoSimulation")) + 1
     unit_defs = ET.Element("UnitDefinitions")
@@ -171,7 +171,7 @@ def complete_model_description(root, ports, digest):
         port = by_name[variable.get("name")]
         index[port.name], names[i] = i, port.name
         typed = variable[0]
-        if not port.integer:
+        if not (port.integer or port.text):
             typed.set("declaredType", UNITS[port.unit][0])
         for bound in ("min", "max"):
             value = getattr(port, bound)

@@ -34,7 +34,7 @@ def theta_for_lambda(lam, path=TABLE_B8):
 def write_table(path, rows, comment=""):
     """Write {lambda: theta} in Table B.8's format."""
     lines = [f"# {line}" for line in comment.splitlines()] + [",".join(COLUMNS)]
-    lines += [",".join([f"{lam:.2f}"] + [f"{v:.6g}" for v in theta]) for lam, theta in sorted(rows.items())]
+    lines += [",".join([f"{lam:.2f}"] + [f"{v:.12g}" for v in theta]) for lam, theta in sorted(rows.items())]
     Path(path).write_text("\n".join(lines) + "\n")
 
 

@@ -20,8 +20,10 @@ class FourierHoming(Fmi2Slave):
     ports = HOMING_PORTS + (
         Port("lambda", PARAMETER, "1", "weighting factor lambda: picks the Table B.8 row (coefficients = 0)", 0.05,
              min=0.0, max=1.0),
-        Port("coefficients", PARAMETER, "", "0: the Table B.8 row for lambda, 1: the parameters b0 .. c5", 0,
-             min=0, max=1, integer=True),
+        Port("coefficients", PARAMETER, "", "0: the row for lambda of the coefficient table, 1: the parameters b0 .. c5",
+             0, min=0, max=1, integer=True),
+        Port("coefficients_file", PARAMETER, "", "coefficient table in Table B.8's format (CSV; empty: Table B.8)",
+             "", text=True),
     ) + COEFFICIENT_PORTS
 
     def initialize(self):
@@ -29,7 +31,8 @@ class FourierHoming(Fmi2Slave):
             self.theta = np.array([getattr(self, name) for name in COLUMNS[1:]])
             return
         try:
-            self.theta = theta_for_lambda(getattr(self, "lambda"), TABLE_B8)  # "lambda" is a keyword
+            table = self.coefficients_file or TABLE_B8
+            self.theta = theta_for_lambda(getattr(self, "lambda"), table)  # "lambda" is a keyword
         except ValueError as error:
             self._refuse("lambda", str(error))
 
