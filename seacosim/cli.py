@@ -131,6 +131,29 @@ def cmd_sweep(args):
     return 0
 
 
+def cmd_compare_mpc(args):
+    import csv
+
+    from orchestration.cosim import run_system
+
+    rows = []
+    for lam in (float(v) for v in args.lambdas.split(",")):
+        for law, system in (("MPC", "medusa_mpc"), ("Fourier (Table B.8)", "medusa_fourier")):
+            metrics = run_system(system, [f"Controller.lambda={lam}"], stop_time=args.stop_time)
+            minutes = None if metrics["t_stay"] is None else metrics["t_stay"] / 60.0
+            rows.append({"lambda": lam, "law": law, "time_min": minutes, "J_ISE": metrics["J_ISE"], "J_E": metrics["J_E"]})
+            print(f"lambda {lam:.2f} {law:20s} time to stay inside R_f = 5 m: "
+                  f"{'never' if minutes is None else f'{minutes:.2f} min'}, J_ISE {metrics['J_ISE']:.4g} m^2 s, "
+                  f"J_E {metrics['J_E']:.4g} J", flush=True)
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    with open(args.output, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"wrote {args.output}")
+    return 0
+
+
 def cmd_build(args):
     from seacosim.fmu_build import main as build_main
 
@@ -223,6 +246,12 @@ def build_parser():
     sw.add_argument("--output", default="results/sweep", help="folder for the table and plots")
     sw.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: local processes)")
     sw.set_defaults(func=cmd_sweep)
+
+    cmp_ = sub.add_parser("compare-mpc", help="MPC against the Fourier law from chi0w, like paper 1's Table 4")
+    cmp_.add_argument("--lambdas", default="0.05,0.5,0.95", help="comma-separated weighting factors")
+    cmp_.add_argument("--stop-time", type=float, default=1600.0, help="T_f in s (default 1600)")
+    cmp_.add_argument("--output", default="results/table4.csv", help="CSV of the comparison")
+    cmp_.set_defaults(func=cmd_compare_mpc)
 
     build = sub.add_parser("build", help="build the FMUs into build/fmus/")
     build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")

@@ -35,6 +35,7 @@ COMPONENTS = {
     "TortugaAllocation": "fmus/tortuga_allocation/fmu.py",
     "TortugaSteering": "controllers/tortuga_steering/fmu.py",
     "TortugaVelocity": "controllers/tortuga_velocity/fmu.py",
+    "MpcHoming": "controllers/mpc_homing/fmu.py",
 }
 # the packages an FMU bundles (only their .py and .csv files)
 BUNDLED = ("seacosim", "fmus", "controllers")

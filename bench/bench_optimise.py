@@ -1,0 +1,34 @@
+"""Seconds per GA generation at paper scale: 200 thetas x 100 initial conditions, 16000 steps
+each (3.2e8 trajectory-steps), on the batch engine; and the extrapolated time of 1000
+generations. Measured by running two generations of the optimiser itself."""
+
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+from machine import describe  # noqa: E402
+
+import seacosim.jit  # noqa: F401,E402  (loads SVML before numba)
+import numba  # noqa: E402
+
+from controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
+from orchestration.optimise import GASettings, j_max, optimise, sample_initial_conditions  # noqa: E402
+
+
+def main():
+    j_max(theta_for_lambda(0.5), 0.5, sample_initial_conditions(2, 1))  # compile outside the timing
+    settings = GASettings(lam=0.5, population=200, generations=2, n_ics=100)
+    t0 = time.perf_counter()
+    stamps = []
+    optimise(settings, seed_theta=theta_for_lambda(0.5), progress=lambda _: stamps.append(time.perf_counter()))
+    per_generation = (stamps[-1] - stamps[0]) / (len(stamps) - 1) if len(stamps) > 1 else stamps[0] - t0
+    print(f"machine: {describe()}; numba {numba.__version__}, {numba.get_num_threads()} threads, "
+          f"SVML {'on' if numba.config.USING_SVML else 'off'}")
+    print(f"GA generation, 200 x 100 closed loops of 16000 steps: {per_generation:.2f} s "
+          f"({200 * 100 * 16000 / per_generation:.3g} trajectory-steps/s); 1000 generations: "
+          f"{1000 * per_generation / 3600:.2f} h (target: at most 3 s per generation)")
+
+
+if __name__ == "__main__":
+    main()

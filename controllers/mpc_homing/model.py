@@ -1,0 +1,96 @@
+"""MPC baseline of paper 1 (section 4.3): a 60 s prediction window sampled every 1 s, cost
+(1 - lambda) ISE + lambda E over the window (eqs. 19-21 on the window), command bounds
+[a_min, a_max]; the first 10 s of the optimal sequence are applied, then the problem is solved
+again. The prediction is the project's own plant and power model (`fmus/medusa_plant/model.py`,
+`fmus/thruster_power/model.py`), compiled by numba as in the batch engine; the optimiser is
+scipy's L-BFGS-B with box bounds, its gradient by central differences computed in parallel.
+"""
+
+from typing import NamedTuple
+
+import numba
+import numpy as np
+from scipy.optimize import minimize
+
+from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD, MedusaParams, step
+from fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
+
+
+class MpcSettings(NamedTuple):
+    lam: float = 0.05
+    window: float = 60.0  # s, prediction window (paper: 60 s)
+    sample: float = 1.0  # s, one command per sample (paper: 1 s)
+    applied: float = 10.0  # s, how much of the optimal sequence is applied (paper: 10 s)
+    dT: float = 0.1  # s, integration step of the prediction (the plant's)
+    x_r: float = 0.0
+    y_r: float = 0.0
+    failed_thruster: int = FAILED_STARBOARD
+
+
+@numba.njit(cache=False, error_model="numpy")
+def _window_cost(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power):
+    """(1 - lambda) ISE + lambda E of the working thruster driven by `commands` over the window."""
+    angles = blade_angle_terms(power)
+    alive_p = 1.0 * (failed != FAILED_PORT)
+    alive_s = 1.0 * (failed != FAILED_STARBOARD)
+    ise = 0.0
+    energy = 0.0
+    s = (state[0], state[1], state[2], state[3], state[4], state[5])
+    for k in range(commands.shape[0]):
+        a = min(plant.a_max, max(plant.a_min, commands[k]))
+        a_p = a * alive_p
+        a_s = a * alive_s
+        for _ in range(steps_per_sample):
+            dx = s[0] - x_r
+            dy = s[1] - y_r
+            ise += (dx * dx + dy * dy) * dT
+            energy += vehicle_power(a_p, a_s, s[3], s[5], alive_p, alive_s, power, angles) * dT
+            s = step(s, a_p, a_s, 0.0, dT, 1, failed, 0.0, 0.0, 0.0, plant)
+    return (1.0 - lam) * ise + lam * energy
+
+
+@numba.njit(parallel=True, cache=False, error_model="numpy")
+def _gradient(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power, h):
+    grad = np.empty(commands.shape[0])
+    for k in numba.prange(commands.shape[0]):
+        up = commands.copy()
+        down = commands.copy()
+        up[k] += h
+        down[k] -= h
+        grad[k] = (_window_cost(state, up, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)
+                   - _window_cost(state, down, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)) / (2 * h)
+    return grad
+
+
+def plan(state, settings, start=None, plant=MedusaParams(), power=PowerParams()):
+    """The optimal command sequence over the window from `state` (one command per sample)."""
+    n = int(round(settings.window / settings.sample))
+    per = int(round(settings.sample / settings.dT))
+    state = np.asarray(state, dtype=float)
+    # the problem is not convex: start from the warm start and from constant commands (not 0,
+    # which is a stationary point of F = K |a| a), keep the best
+    starts = [np.full(n, min(plant.a_max, level)) for level in (20.0, 45.0)]
+    if start is not None:
+        starts.append(np.asarray(start, dtype=float))
+    args = (per, settings.dT, settings.lam, settings.x_r, settings.y_r, int(settings.failed_thruster), plant, power)
+    best = None
+    for x0 in starts:
+        scale = max(1.0, _window_cost(state, x0, *args))  # well-conditioned for L-BFGS-B
+        result = minimize(
+            lambda a: _window_cost(state, a, *args) / scale,
+            x0,
+            jac=lambda a: _gradient(state, a, *args, 1e-4) / scale,
+            method="L-BFGS-B",
+            bounds=[(plant.a_min, plant.a_max)] * n,
+            options={"maxiter": 200},
+        )
+        cost = _window_cost(state, result.x, *args)
+        if best is None or cost < best[0]:
+            best = (cost, result.x)
+    return np.clip(best[1], plant.a_min, plant.a_max)
+
+
+def shifted(previous, settings):
+    """A warm start for the next solve: the previous plan moved on by the applied part."""
+    k = int(round(settings.applied / settings.sample))
+    return np.concatenate([previous[k:], np.repeat(previous[-1:], k)])
