@@ -1,6 +1,7 @@
 """Seconds per GA generation at paper scale: 200 thetas x 100 initial conditions, 16000 steps
 each (3.2e8 trajectory-steps), on the batch engine; and the extrapolated time of 1000
-generations. Measured by running two generations of the optimiser itself."""
+generations. Measured by running two generations of the optimiser itself. Then the MPC
+baseline's solve time per call (one 60 s plan) along a homing run from chi0w."""
 
 import sys
 import time
@@ -11,9 +12,12 @@ from machine import describe  # noqa: E402
 
 import seacosim.jit  # noqa: F401,E402  (loads SVML before numba)
 import numba  # noqa: E402
+import numpy as np  # noqa: E402
 
 from controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
 from orchestration.optimise import GASettings, j_max, optimise, sample_initial_conditions  # noqa: E402
+from controllers.mpc_homing.model import MpcSettings, plan, shifted  # noqa: E402
+from fmus.medusa_plant.model import MedusaParams, step  # noqa: E402
 
 
 def main():
@@ -28,6 +32,16 @@ def main():
     print(f"GA generation, 200 x 100 closed loops of 16000 steps: {per_generation:.2f} s "
           f"({200 * 100 * 16000 / per_generation:.3g} trajectory-steps/s); 1000 generations: "
           f"{1000 * per_generation / 3600:.2f} h (target: at most 3 s per generation)")
+    settings, state, commands, times = MpcSettings(lam=0.05), (70.26, 70.26, 5.14, 0.0, 0.0, 0.0), None, []
+    plan(state, settings)  # compile
+    for _ in range(8):  # 80 s of receding horizon
+        t0 = time.perf_counter()
+        commands = plan(state, settings, None if commands is None else shifted(commands, settings))
+        times.append(time.perf_counter() - t0)
+        for k in range(100):
+            state = step(state, commands[k // 10], 0.0, 0.0, 0.1, 1, 1, 0.0, 0.0, 0.0, MedusaParams())
+    print(f"MPC plan (60 commands, 600-step prediction, L-BFGS-B from 2 starts): median {np.median(times):.3f} s "
+          f"per call, max {max(times):.3f} s (paper: about 5.2 s; target below 0.5 s)")
 
 
 if __name__ == "__main__":

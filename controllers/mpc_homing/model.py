@@ -67,9 +67,9 @@ def plan(state, settings, start=None, plant=MedusaParams(), power=PowerParams())
     n = int(round(settings.window / settings.sample))
     per = int(round(settings.sample / settings.dT))
     state = np.asarray(state, dtype=float)
-    # the problem is not convex: start from the warm start and from constant commands (not 0,
+    # the problem is not convex: start from the warm start and from a constant command (not 0,
     # which is a stationary point of F = K |a| a), keep the best
-    starts = [np.full(n, min(plant.a_max, level)) for level in (20.0, 45.0)]
+    starts = [np.full(n, min(plant.a_max, level)) for level in (45.0,)]
     if start is not None:
         starts.append(np.asarray(start, dtype=float))
     args = (per, settings.dT, settings.lam, settings.x_r, settings.y_r, int(settings.failed_thruster), plant, power)
