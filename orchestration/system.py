@@ -120,6 +120,12 @@ def _step_size(root):
 
 def check_system(system):
     """Refuse what cannot run, naming it; collect warnings for unconnected inputs."""
+    load_models(system)
+    check_connections(system)
+
+
+def load_models(system):
+    """Read each component's modelDescription and check its parameter bindings."""
     for component in system.components.values():
         if not component.fmu.is_file():
             raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu}")
@@ -136,18 +142,20 @@ def check_system(system):
                 raise SystemFileError(f"component {component.name}: {name} is a {variable.causality}, it cannot be set")
             if variable.type != "String":
                 _number(component.name, name, value)
+
+
+def check_connections(system):
+    """Connections between existing outputs and inputs of one type; warnings for loose inputs."""
     for c in system.connections:
-        source = _variable_of(system, c.source, c.output, f"connection {c.source}.{c.output} -> {c.target}.{c.input}")
-        target = _variable_of(system, c.target, c.input, f"connection {c.source}.{c.output} -> {c.target}.{c.input}")
+        where = f"connection {c.source}.{c.output} -> {c.target}.{c.input}"
+        source = _variable_of(system, c.source, c.output, where)
+        target = _variable_of(system, c.target, c.input, where)
         if source.causality != "output":
-            raise SystemFileError(f"connection {c.source}.{c.output} -> {c.target}.{c.input}: {c.source}.{c.output} "
-                              f"is a {source.causality}, not an output")
+            raise SystemFileError(f"{where}: {c.source}.{c.output} is a {source.causality}, not an output")
         if target.causality != "input":
-            raise SystemFileError(f"connection {c.source}.{c.output} -> {c.target}.{c.input}: {c.target}.{c.input} "
-                              f"is a {target.causality}, not an input")
+            raise SystemFileError(f"{where}: {c.target}.{c.input} is a {target.causality}, not an input")
         if source.type != target.type:
-            raise SystemFileError(f"connection {c.source}.{c.output} -> {c.target}.{c.input}: type {source.type} "
-                              f"does not match {target.type}")
+            raise SystemFileError(f"{where}: type {source.type} does not match {target.type}")
     driven = {(c.target, c.input) for c in system.connections}
     for component in system.components.values():
         for variable in component.model.modelVariables:

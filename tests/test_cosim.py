@@ -115,34 +115,18 @@ def test_broken_system_is_refused_before_the_run(tmp_path, built_fmus, edit, mes
 
 
 def test_type_mismatch_is_refused(tmp_path, built_fmus):
+    from orchestration.system import check_connections
+
     folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
         'startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"',
         'startElement="Plant" startConnector="x" endElement="Controller" endConnector="failed_thruster"'))
     with pytest.raises(SystemFileError, match="failed_thruster is a parameter"):
         load_system(folder)
+    # none of the shipped FMUs has an Integer input: make the controller's x one
     system = load_system(SYSTEMS["medusa_fourier"])
-    integer_input = system.components["Controller"].model.modelVariables[0]
-    integer_input.type = "Integer"  # an Integer input fed by a Real output
-    from orchestration.system import check_system
-
-    system.components["Controller"].model.modelVariables = [integer_input] + [
-        v for v in system.components["Controller"].model.modelVariables[1:]]
-    system.components["Controller"].fmu = system.components["Controller"].fmu
+    next(v for v in system.components["Controller"].model.modelVariables if v.name == "x").type = "Integer"
     with pytest.raises(SystemFileError, match="type Real does not match Integer"):
-        _check_connections_only(system)
-
-
-def _check_connections_only(system):
-    """check_system without re-reading the model descriptions from the FMU files."""
-    from orchestration import system as module
-
-    original = module.read_model_description
-    models = {c.name: c.model for c in system.components.values()}
-    module.read_model_description = lambda path: models[next(c.name for c in system.components.values() if str(c.fmu) == path)]
-    try:
-        module.check_system(system)
-    finally:
-        module.read_model_description = original
+        check_connections(system)
 
 
 def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, built_fmus):
