@@ -46,7 +46,7 @@ class HomingSetup(NamedTuple):
     R_f: float = 5.0  # m, radius of the recovery neighbourhood Omega_r (eq. 15)
 
 
-def validate_setup(setup, plant, lam=None):
+def validate_setup(setup, plant):
     """Raise ValueError naming the first bad parameter."""
     _finite("dT", setup.dT)
     if not setup.dT > 0:
@@ -66,8 +66,6 @@ def validate_setup(setup, plant, lam=None):
         _finite(name, value)
     if plant.a_min > plant.a_max:
         raise ValueError(f"a_min ({plant.a_min}) must not exceed a_max ({plant.a_max})")
-    if lam is not None and not 0.0 <= lam <= 1.0:
-        raise ValueError(f"lambda must lie in [0, 1], got {lam}")
 
 
 def validate_initial_state(ic):

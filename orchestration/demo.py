@@ -25,7 +25,7 @@ def run_demo(output="results", setup=HomingSetup()):
         print(f"built {build_fmu(name)}")
     csv_path, png_path = output / "medusa_fourier.csv", output / "medusa_fourier.png"
     metrics = run_system("medusa_fourier", output=csv_path, plot=png_path)
-    print(f"\nco-simulation of the FMUs, system medusa_fourier (FourierHoming, lambda = 0.05), Gauss-Seidel:")
+    print("\nco-simulation of the FMUs, system medusa_fourier (FourierHoming, lambda = 0.05), Gauss-Seidel:")
     print("\n".join(f"  {key:8s} {value}" for key, value in metrics.items()))
     print(f"wrote {csv_path} and {png_path}\n")
     homing_table(output, setup)

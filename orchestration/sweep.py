@@ -23,7 +23,6 @@ def sweep_point(job):
 def lambda_sweep(table=TABLE_B8, map_points=None):
     """Rows of Table 3 for every lambda of the table, against the switching law's own costs
     (`*_ref` columns) and against the paper's reference values (`*_std` columns)."""
-    from orchestration.executor import sweep
 
     thetas = load_table(table)
     jobs = {("switching", tuple(law_coefficients("switching")))} | {("fourier", tuple(t)) for t in thetas.values()}

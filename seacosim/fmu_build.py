@@ -16,7 +16,6 @@ Usage: python build/build_fmus.py [--output build/fmus] [NAME ...]  (or `seacosi
 import argparse
 import hashlib
 import re
-import shutil
 import sys
 import tempfile
 import zipfile

@@ -1,7 +1,6 @@
 """The MPC baseline (paper 1, section 4.3): its plans, and MpcHoming.fmu in its system."""
 
 import numpy as np
-import pytest
 
 from controllers.mpc_homing.model import MpcSettings, _window_cost, plan, shifted
 from fmus.medusa_plant.model import MedusaParams

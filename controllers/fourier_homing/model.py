@@ -7,7 +7,6 @@ h(-alpha) (section 2.2.1). The harmonics come from cos(alpha), sin(alpha) by the
 recurrence, so a step needs no trigonometric call of its own.
 """
 
-import numpy as np
 
 from controllers.bearing import bearing_cos_sin
 from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD, saturate
