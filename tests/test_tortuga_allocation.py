@@ -93,3 +93,9 @@ def test_vectored_reference_speeds():
     assert max_speed(VECTORED, 0.0, p) == pytest.approx(4 * np.cos(np.pi / 4) * p.f_max / p.D_u)
     assert allocated_speed(VECTORED, 0.0, p) == pytest.approx(max_speed(VECTORED, 0.0, p))
     assert allocated_speed(VECTORED, 0.7, P) <= max_speed(VECTORED, 0.7, P) + 1e-9
+
+
+def test_attenuation_is_the_same_for_one_configuration_and_on_a_grid():
+    alpha = RNG.uniform(-np.pi, np.pi, (300, 4))  # above the size where the grid path is taken
+    on_grid = attenuations(alpha, P)
+    assert np.array([attenuations(a, P) for a in alpha]) == pytest.approx(on_grid, rel=1e-14, abs=1e-15)

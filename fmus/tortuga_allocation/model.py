@@ -21,6 +21,7 @@ Angles in rad, forces in N, lengths in m. Functions take floats or numpy arrays 
 configurations: the last axis of `alpha` is the thruster index).
 """
 
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -50,6 +51,7 @@ class TortugaParams(NamedTuple):
     direction_tol: float = np.deg2rad(1.0)  # rad, tolerance on eq. 7 (a 1-degree grid needs 1 deg)
 
 
+@lru_cache(maxsize=64)
 def positions(p):
     """Thruster coordinates (x_i, y_i) in the body frame; T1 and T3, T2 and T4 are diagonal pairs."""
     return np.array([p.a, p.a, -p.a, -p.a]), np.array([p.b, -p.b, -p.b, p.b])
@@ -68,12 +70,14 @@ def gaussian(angle, delta):
     return np.exp(-wrap(angle) ** 2 / (2.0 * sigma2))
 
 
+@lru_cache(maxsize=64)
 def tandem_angles(p):
     """theta[i, j]: direction from T_i to T_j. T_j's jet blows T_i when both point along it."""
     x, y = positions(p)
     return np.arctan2(y[None, :] - y[:, None], x[None, :] - x[:, None])
 
 
+@lru_cache(maxsize=64)
 def hull_angles(p):
     """phi_i: direction from T_i to the hull centre; T_i's jet (alpha_i + pi) hits the hull along it."""
     x, y = positions(p)
@@ -90,14 +94,24 @@ def hull_attenuation(alpha_i, phi_i, p):
     return p.max_at_hull * gaussian(alpha_i + np.pi - phi_i, p.delta_hull)
 
 
+# the 12 ordered pairs (i, j), i != j (a thruster does not blow itself), and the matrix that sums
+# each thruster's pair terms
+_I, _J = np.nonzero(1 - np.eye(N_THRUSTERS, dtype=int))
+_SUM_OVER_J = (_I[:, None] == np.arange(N_THRUSTERS)[None, :]).astype(float)
+
+
 def attenuations(alpha, p):
     """At_i = 1 - sum_j maxAt_ji G_ji - hull_i, for alpha[..., i]."""
+    alpha = np.asarray(alpha, dtype=float)
     theta, phi = tandem_angles(p), hull_angles(p)
+    if alpha.size <= 256:
+        # a few configurations (the online optimiser): all 12 pairs in one call
+        pairs = pair_attenuation(alpha[..., _I], alpha[..., _J], theta[_I, _J], p)
+        return 1.0 - hull_attenuation(alpha, phi, p) - pairs @ _SUM_OVER_J
+    # a large grid: pair by pair, so that the temporaries stay small
     at = [1.0 - hull_attenuation(alpha[..., i], phi[i], p) for i in range(N_THRUSTERS)]
-    for i in range(N_THRUSTERS):
-        for j in range(N_THRUSTERS):
-            if i != j:
-                at[i] = at[i] - pair_attenuation(alpha[..., i], alpha[..., j], theta[i, j], p)
+    for i, j in zip(_I, _J):
+        at[i] = at[i] - pair_attenuation(alpha[..., i], alpha[..., j], theta[i, j], p)
     return np.stack(at, axis=-1)
 
 
