@@ -119,6 +119,10 @@ class CheckedSlave(Fmi2Slave):
         """The value of output `name`; wrappers whose outputs feed through from inputs override it."""
         return getattr(self, name)
 
+    def values_of(self, params_type):
+        """A parameter NamedTuple filled from the ports of the same names (its fields)."""
+        return params_type(*(getattr(self, name) for name in params_type._fields))
+
     def warn_once(self, key, message):
         if key not in self.warned:
             self.warned.append(key)

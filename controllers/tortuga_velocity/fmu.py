@@ -41,6 +41,6 @@ class TortugaVelocity(Fmi2Slave):
         beta = self.beta_d if self.time < self.step_time else self.beta_d_after
         if name == "beta_d_out":
             return beta
-        gains = VelocityGains(*(getattr(self, field) for field in VelocityGains._fields))
+        gains = self.values_of(VelocityGains)
         tau = control(self.speed_d, beta, self.psi_d, self.psi, self.u, self.v, self.r, gains)
         return float(tau[("tau_x", "tau_y", "tau_n").index(name)])

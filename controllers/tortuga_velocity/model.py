@@ -9,6 +9,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fmus.tortuga_allocation.model import wrap
 from seacosim.jit import jitable
 
 
@@ -19,11 +20,6 @@ class VelocityGains(NamedTuple):
     K_r: float = 10.0  # N m s/rad
     D_u: float = 60.0  # N s/m, damping used as feed-forward
     D_v: float = 60.0
-
-
-@jitable
-def wrap(angle):
-    return angle - 2.0 * np.pi * np.floor((angle + np.pi) / (2.0 * np.pi))
 
 
 @jitable

@@ -49,7 +49,7 @@ class MedusaPlant(Fmi2Slave):
             self._refuse("a_min", f"a_min = {self.a_min} exceeds a_max = {self.a_max}")
 
     def advance(self, t, h):
-        params = MedusaParams(*(getattr(self, port.name) for port in PARAMETER_PORTS))
+        params = self.values_of(MedusaParams)
         for name in ("a_port", "a_starboard"):
             a = getattr(self, name)
             if saturate(a, params.a_min, params.a_max) != a:

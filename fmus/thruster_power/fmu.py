@@ -56,7 +56,7 @@ class ThrusterPower(Fmi2Slave):
         return params.P_p + thruster_power(self.a, self.u, self.r, params.l_y, params, blade_angle_terms(params))
 
     def params(self):
-        return PowerParams(*(getattr(self, port.name) for port in PARAMETER_PORTS))
+        return self.values_of(PowerParams)
 
     def advance(self, t, h):
         self.E = self.E + self.output("P") * h

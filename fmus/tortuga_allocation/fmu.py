@@ -34,9 +34,12 @@ class TortugaAllocation(Fmi2Slave):
     ) + PARAMETER_PORTS
 
     def output(self, name):
-        params = TortugaParams(*(getattr(self, port.name) for port in PARAMETER_PORTS))
-        alpha = [self.alpha_1, self.alpha_2, self.alpha_3, self.alpha_4]
-        f, realised = allocate([self.tau_x, self.tau_y, self.tau_n], alpha, params)
+        params = self.values_of(TortugaParams)
+        key = (self.tau_x, self.tau_y, self.tau_n, self.alpha_1, self.alpha_2, self.alpha_3, self.alpha_4, params)
+        if getattr(self, "_key", None) != key:  # the seven outputs share one allocation
+            alpha = [self.alpha_1, self.alpha_2, self.alpha_3, self.alpha_4]
+            self._key, self._allocation = key, allocate([self.tau_x, self.tau_y, self.tau_n], alpha, params)
+        f, realised = self._allocation
         if name.startswith("f_"):
             return float(f[int(name[2:]) - 1])
         return float(realised[("F_x", "F_y", "N_z").index(name)])

@@ -27,7 +27,7 @@ class TortugaPlant(Fmi2Slave):
     ) + PARAMETER_PORTS
 
     def advance(self, t, h):
-        params = TortugaPlantParams(*(getattr(self, port.name) for port in PARAMETER_PORTS))
+        params = self.values_of(TortugaPlantParams)
         self.x, self.y, self.psi, self.u, self.v, self.r = map(float, step(
             (self.x, self.y, self.psi, self.u, self.v, self.r), self.F_x, self.F_y, self.N_z,
             self.current_x, self.current_y, h, self.substeps, params))
