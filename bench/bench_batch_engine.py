@@ -8,20 +8,20 @@ import sys
 import time
 from pathlib import Path
 
-import seacosim.jit  # noqa: F401  (first: it loads SVML before numba is imported)
-import numba  # noqa: E402
+from seacosim.jit import numba_enabled  # noqa: E402  (loads SVML before numba)
+numba = numba_enabled()
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
 
-from controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
-from fmus.medusa_plant.model import MedusaParams  # noqa: E402
-from fmus.thruster_power.model import PowerParams  # noqa: E402
-from orchestration.batch import simulate_batch  # noqa: E402
-from orchestration.closed_loop import TRAJECTORY_COLUMNS, HomingSetup  # noqa: E402
-from orchestration.homing import REFERENCE_LAWS  # noqa: E402
-from orchestration.closed_loop import make_simulator  # noqa: E402
+from seacosim.controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
+from seacosim.fmus.medusa_plant.model import MedusaParams  # noqa: E402
+from seacosim.fmus.thruster_power.model import PowerParams  # noqa: E402
+from seacosim.orchestration.homing.batch import simulate_batch  # noqa: E402
+from seacosim.orchestration.homing.closed_loop import TRAJECTORY_COLUMNS, HomingSetup  # noqa: E402
+from seacosim.orchestration.homing.runs import REFERENCE_LAWS  # noqa: E402
+from seacosim.orchestration.homing.closed_loop import make_simulator  # noqa: E402
 
 
 def sample_ics(n, seed=0):

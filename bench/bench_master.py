@@ -13,9 +13,9 @@ from machine import describe  # noqa: E402
 
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 
-from orchestration.cosim import SYSTEMS  # noqa: E402
-from orchestration.master import GAUSS_SEIDEL, JACOBI, Instance, run  # noqa: E402
-from orchestration.system import load_system  # noqa: E402
+from seacosim.orchestration.cosim import SYSTEMS  # noqa: E402
+from seacosim.orchestration.master import GAUSS_SEIDEL, JACOBI, Instance, run  # noqa: E402
+from seacosim.orchestration.system import load_system  # noqa: E402
 from seacosim.fmu_build import ROOT  # noqa: E402
 
 SSP = ROOT / "build" / "systems" / "medusa_fourier.ssp"

@@ -10,14 +10,14 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
 
-import seacosim.jit  # noqa: F401,E402  (loads SVML before numba)
-import numba  # noqa: E402
+from seacosim.jit import numba_enabled  # noqa: E402  (loads SVML before numba)
+numba = numba_enabled()
 import numpy as np  # noqa: E402
 
-from controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
-from orchestration.optimise import GASettings, j_max, optimise, sample_initial_conditions  # noqa: E402
-from controllers.mpc_homing.model import MpcSettings, plan, shifted  # noqa: E402
-from fmus.medusa_plant.model import MedusaParams, step  # noqa: E402
+from seacosim.controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
+from seacosim.orchestration.homing.design import GASettings, j_max, optimise, sample_initial_conditions  # noqa: E402
+from seacosim.controllers.mpc_homing.model import MpcSettings, plan, shifted  # noqa: E402
+from seacosim.fmus.medusa_plant.model import MedusaParams, step  # noqa: E402
 
 
 def main():

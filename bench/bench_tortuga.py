@@ -17,9 +17,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
 
-from controllers.tortuga_steering import lut  # noqa: E402
-from controllers.tortuga_steering.optimise import solve  # noqa: E402
-from fmus.tortuga_allocation.model import TortugaParams, feasible  # noqa: E402
+from seacosim.controllers.tortuga_steering import lut  # noqa: E402
+from seacosim.controllers.tortuga_steering.online import solve  # noqa: E402
+from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible  # noqa: E402
 
 P = TortugaParams()
 

@@ -1,7 +1,7 @@
 """The FMI ports every homing controller has, so that plant and law swap at the boundary."""
 
-from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ..conventions import FAILED_PORT, FAILED_STARBOARD
+from ..fmi_slave import INPUT, OUTPUT, PARAMETER, Port
 
 HOMING_PORTS = (
     Port("x", INPUT, "m", "vehicle position along x"),

@@ -1,7 +1,7 @@
 """The FMI ports every vehicle plant has: a constant current in, pose and body velocities out,
 so that plants swap at the boundary (DESIGN.md)."""
 
-from seacosim.fmi_slave import INPUT, OUTPUT, Port
+from ..fmi_slave import INPUT, OUTPUT, Port
 
 CURRENT_INPUTS = (
     Port("current_x", INPUT, "m/s", "constant ocean current along the inertial x axis"),

@@ -14,10 +14,8 @@ An FMU that reports an error stops the run; the rows up to that time are kept an
 names the FMU, the time and the status.
 """
 
-import atexit
 import csv
 import shutil
-from pathlib import Path
 
 from ctypes import byref
 
@@ -26,7 +24,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
 
-from orchestration.system import SystemFileError
+from .system import SystemFileError
 
 GAUSS_SEIDEL, JACOBI = "gauss-seidel", "jacobi"
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
@@ -49,7 +47,7 @@ class Instance:
         self.outputs = [v for v in self.model.modelVariables if v.causality == "output"]
         self.output_vrs = [v.valueReference for v in self.outputs]
         self.log = []
-        self.unzipdir = extracted(component.fmu)
+        self.unzipdir = extract(str(component.fmu))  # its own folder, removed when it is freed
         self.fmu = FMU2Slave(
             guid=self.model.guid,
             unzipDirectory=self.unzipdir,
@@ -57,7 +55,12 @@ class Instance:
             instanceName=component.name,
         )
         _INSTANCES[self.name] = self
-        self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
+        try:
+            self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
+        except Exception:  # fmpy raises a plain Exception when fmi2Instantiate returns NULL
+            _INSTANCES.pop(self.name, None)
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            raise RunError(self.name, 0.0, 3, self.log or ["fmi2Instantiate returned NULL"]) from None
 
     def record(self, status, text):
         self.log.append(f"[{STATUS.get(status, status)}] {text}")
@@ -98,6 +101,7 @@ class Instance:
             pass
         self.fmu.freeInstance()
         _INSTANCES.pop(self.name, None)
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
 
 
 # fmpy's native proxy, which formats the variadic C logger call, holds one Python logger for
@@ -125,25 +129,6 @@ def _callbacks():
         addLoggerProxy(byref(callbacks))
         _CALLBACKS.append(callbacks)
     return _CALLBACKS[0]
-
-
-_EXTRACTED = {}
-
-
-def extracted(fmu):
-    """The folder an FMU is extracted to, once per process and FMU file.
-
-    pythonfmu FMUs leave their Python modules loaded in the interpreter after freeInstance,
-    and those modules read their data files from the extracted folder; so the folder lives
-    as long as the process and is shared by every instance of the same file.
-    """
-    path = Path(fmu).resolve()
-    key = (path, path.stat().st_mtime_ns)
-    if key not in _EXTRACTED:
-        _EXTRACTED[key] = extract(str(path))
-        if len(_EXTRACTED) == 1:
-            atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in _EXTRACTED.values()])
-    return _EXTRACTED[key]
 
 
 def feedthrough(model):

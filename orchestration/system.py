@@ -5,13 +5,22 @@ parameter sets). fmpy parses and schema-validates the SSD; this module adds what
 needs and fmpy leaves out: the parameter values of ParameterBindings and `.ssv` files,
 the DefaultExperiment, the step size, and the checks that refuse a broken system before the
 run, each message naming the item.
+
+An archive's members are extracted into a private temporary folder (each member path checked
+to stay inside it, sizes bounded) and its FMU sources resolved there; `open_system` removes
+the folder when the run ends, however it ends. A component source that is not found beside
+the SSD is looked for by file name in `fmu_dir` (the shipped systems name `resources/X.fmu`).
 """
 
+import atexit
 import io
 import math
+import shutil
+import tempfile
 import zipfile
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
@@ -54,18 +63,85 @@ class System:
     stop_time: float
     step_size: float
     warnings: list = field(default_factory=list)
+    workdir: str = None  # the private folder an archive was extracted to
+
+    def close(self):
+        if self.workdir:
+            shutil.rmtree(self.workdir, ignore_errors=True)
+            _WORKDIRS.discard(self.workdir)
+            self.workdir = None
 
 
-def load_system(path, check=True):
-    """Read an SSP system and, with `check`, refuse it (SystemFileError) if it cannot run."""
+# the extraction folders not yet removed: removed at exit too, should a caller forget close()
+_WORKDIRS = set()
+atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in list(_WORKDIRS)])
+MAX_ARCHIVE_BYTES = 4 << 30  # extracted size of an .ssp archive, all members together
+MAX_ARCHIVE_MEMBERS = 10000
+
+
+@contextmanager
+def open_system(path, fmu_dir=None, check=True):
+    """`load_system` whose extraction folder is removed when the block ends."""
+    system = load_system(path, fmu_dir, check)
+    try:
+        yield system
+    finally:
+        system.close()
+
+
+def load_system(path, fmu_dir=None, check=True):
+    """Read an SSP system and, with `check`, refuse it (SystemFileError) if it cannot run.
+    An archive is extracted into a private folder: call `close()`, or use `open_system`."""
     path = Path(path)
     if not path.exists():
         raise SystemFileError(f"system file not found: {path}")
-    archive, base = _as_archive(path)
+    workdir = None
+    if path.is_file() and path.name != "SystemStructure.ssd":
+        workdir = _extract(path)
+    try:
+        return _load(path, Path(workdir) if workdir else path, fmu_dir, check, workdir)
+    except BaseException:
+        if workdir:
+            shutil.rmtree(workdir, ignore_errors=True)
+            _WORKDIRS.discard(workdir)
+        raise
+
+
+def _extract(archive):
+    """Extract an .ssp into a new private folder, refusing members that would land outside it."""
+    try:
+        members = zipfile.ZipFile(archive).infolist()
+    except (zipfile.BadZipFile, OSError) as error:
+        raise SystemFileError(f"{archive}: not an SSP archive ({error})") from None
+    if len(members) > MAX_ARCHIVE_MEMBERS:
+        raise SystemFileError(f"{archive}: {len(members)} members, more than {MAX_ARCHIVE_MEMBERS}")
+    total = 0
+    for member in members:
+        name = PurePosixPath(member.filename)
+        if name.is_absolute() or ".." in name.parts or "\\" in member.filename or ":" in member.filename:
+            raise SystemFileError(f"{archive}: member {member.filename!r} would be extracted outside the archive's folder")
+        total += member.file_size
+        if total > MAX_ARCHIVE_BYTES:
+            raise SystemFileError(f"{archive}: more than {MAX_ARCHIVE_BYTES >> 30} GiB once extracted")
+    workdir = tempfile.mkdtemp(prefix="seacosim_ssp_")
+    _WORKDIRS.add(workdir)
+    try:
+        with zipfile.ZipFile(archive) as opened:
+            opened.extractall(workdir)
+    except (zipfile.BadZipFile, OSError) as error:
+        shutil.rmtree(workdir, ignore_errors=True)
+        _WORKDIRS.discard(workdir)
+        raise SystemFileError(f"{archive}: cannot be extracted ({error})") from None
+    return workdir
+
+
+def _load(path, folder, fmu_dir, check, workdir):
+    archive, base = _as_archive(folder)
     try:
         ssd = read_ssd(archive)
     except Exception as error:  # fmpy raises plain Exception for schema problems
         raise SystemFileError(f"{path}: {error}") from None
+    archive.seek(0)
     root = etree.parse(zipfile.ZipFile(archive).open("SystemStructure.ssd")).getroot()
     start, stop = _default_experiment(root)
     components = {}
@@ -77,14 +153,22 @@ def load_system(path, check=True):
                 for parameter in parameter_set.parameters:
                     name = parameter.name[len(prefix):] if parameter.name.startswith(prefix) else parameter.name
                     parameters[name] = parameter.value
-        components[element.name] = Component(element.name, (base / element.source).resolve(), parameters)
+        components[element.name] = Component(element.name, _source(base, element.source, fmu_dir), parameters)
     connections = [
         Connection(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections
     ]
-    system = System(ssd.name or path.stem, path, components, connections, start, stop, _step_size(root))
+    system = System(ssd.name or path.stem, path, components, connections, start, stop, _step_size(root),
+                    workdir=workdir)
     if check:
         check_system(system)
     return system
+
+
+def _source(base, source, fmu_dir):
+    fmu = (base / source).resolve()
+    if not fmu.is_file() and fmu_dir is not None and (Path(fmu_dir) / fmu.name).is_file():
+        return (Path(fmu_dir) / fmu.name).resolve()
+    return fmu
 
 
 def _as_archive(path):
@@ -99,9 +183,7 @@ def _as_archive(path):
                     archive.write(file, file.relative_to(path))
         buffer.seek(0)
         return buffer, path
-    if path.name == "SystemStructure.ssd":
-        return _as_archive(path.parent)
-    return path, path.parent
+    return _as_archive(path.parent)  # the SystemStructure.ssd itself
 
 
 def _default_experiment(root):
@@ -128,7 +210,8 @@ def load_models(system):
     """Read each component's modelDescription and check its parameter bindings."""
     for component in system.components.values():
         if not component.fmu.is_file():
-            raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu}")
+            raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu} "
+                                  "(build the FMUs with `seacosim build`, or give their folder with --fmus)")
         try:
             component.model = read_model_description(str(component.fmu))
         except Exception as error:

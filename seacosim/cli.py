@@ -5,10 +5,14 @@ import json
 import sys
 from pathlib import Path
 
-from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD, MedusaParams
-from orchestration.closed_loop import HomingSetup
+from .controllers.fourier_homing.coefficients import TABLE_B8
+from .conventions import FAILED_PORT, FAILED_STARBOARD
+from .fmus.medusa_plant.model import MedusaParams
+from .orchestration.homing.closed_loop import HomingSetup
 
 FAILED = {"starboard": FAILED_STARBOARD, "port": FAILED_PORT}
+DEFAULT_FMUS = "build/fmus"
+FMUS_HELP = "folder of built FMUs, for component sources not found beside the system (default build/fmus)"
 
 
 def setup_from_args(args):
@@ -31,8 +35,8 @@ def setup_from_args(args):
 
 
 def cmd_simulate(args):
-    from orchestration.batch import simulate_batch
-    from orchestration.homing import law_coefficients, parse_initial_condition, simulate_one, summary
+    from .orchestration.homing.batch import simulate_batch
+    from .orchestration.homing.runs import law_coefficients, parse_initial_condition, simulate_one, summary
 
     setup = setup_from_args(args)
     plant = MedusaParams(a_min=args.a_min, a_max=args.a_max)
@@ -57,7 +61,7 @@ def cmd_simulate(args):
 
 
 def cmd_demo(args):
-    from orchestration.demo import run_demo
+    from .orchestration.homing.demo import run_demo
 
     run_demo(args.output)
     return 0
@@ -66,12 +70,14 @@ def cmd_demo(args):
 def cmd_lut(args):
     import numpy as np
 
-    from controllers.tortuga_steering import lut
-    from fmus.tortuga_allocation.model import TortugaParams
+    from .controllers.tortuga_steering import lut
+    from .fmus.tortuga_allocation.model import TortugaParams
 
     if not 0 < args.step_deg <= 10:
         raise ValueError(f"--step-deg must lie in (0, 10], got {args.step_deg}")
-    table = lut.generate(args.step_deg, TortugaParams())
+    from .controllers.tortuga_steering.lut_search import generate  # compiles with numba
+
+    table = generate(args.step_deg, TortugaParams())
     lut.save(args.output, table)
     gains = Path(args.output).with_suffix(".gains.csv")
     lut.write_gain_table(gains, table)
@@ -86,9 +92,9 @@ def cmd_lut(args):
 def cmd_optimise(args):
     import numpy as np
 
-    from controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
-    from orchestration.executor import executor
-    from orchestration.optimise import GASettings, optimise
+    from .controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
+    from .orchestration.executor import executor
+    from .orchestration.homing.design import GASettings, optimise
 
     settings = GASettings(lam=args.lam, population=args.population, generations=args.generations,
                           tolerance=args.tolerance, n_ics=args.ics)
@@ -117,8 +123,8 @@ def cmd_optimise(args):
 
 
 def cmd_sweep(args):
-    from orchestration.executor import executor, sweep
-    from orchestration.sweep import lambda_sweep, write_sweep
+    from .orchestration.executor import executor, sweep
+    from .orchestration.homing.sweep import lambda_sweep, write_sweep
 
     with executor(args.scheduler) as pool:
         rows = lambda_sweep(args.table, lambda fn, points: sweep(fn, points, pool))
@@ -134,12 +140,13 @@ def cmd_sweep(args):
 def cmd_compare_mpc(args):
     import csv
 
-    from orchestration.cosim import run_system
+    from .orchestration.homing.results import run_homing_system
 
     rows = []
     for lam in (float(v) for v in args.lambdas.split(",")):
         for law, system in (("MPC", "medusa_mpc"), ("Fourier (Table B.8)", "medusa_fourier")):
-            metrics = run_system(system, [f"Controller.lambda={lam}"], stop_time=args.stop_time)
+            metrics = run_homing_system(system, [f"Controller.lambda={lam}"], stop_time=args.stop_time,
+                                        fmu_dir=args.fmus)
             minutes = None if metrics["t_stay"] is None else metrics["t_stay"] / 60.0
             rows.append({"lambda": lam, "law": law, "time_min": minutes, "J_ISE": metrics["J_ISE"], "J_E": metrics["J_E"]})
             print(f"lambda {lam:.2f} {law:20s} time to stay inside R_f = 5 m: "
@@ -155,43 +162,45 @@ def cmd_compare_mpc(args):
 
 
 def cmd_build(args):
-    from seacosim.fmu_build import main as build_main
+    from .fmu_build import main as build_main
 
-    build_main([*args.names, "--output", args.output])
+    build_main([*args.names, "--output", args.output, "--systems", args.systems])
     return 0
 
 
 def cmd_validate(args):
     from fmpy.validation import validate_fmu
 
-    from orchestration.cosim import SYSTEMS, built_fmus
-    from orchestration.master import resolution_order
-    from orchestration.system import SystemFileError, load_system
+    from .orchestration.master import resolution_order
+    from .orchestration.shipped import SYSTEMS, resolve_system
+    from .orchestration.system import SystemFileError, open_system
 
-    targets = args.paths or [*built_fmus(), *SYSTEMS.values()]
+    targets = args.paths or [*sorted(Path(args.fmus).glob("*.fmu")), *SYSTEMS]
     failures = 0
-    for path in map(Path, targets):
+    for target in targets:
+        path = Path(target)
         if path.suffix == ".fmu":
             problems = validate_fmu(str(path)) if path.is_file() else [f"file not found: {path}"]
         else:
             try:
-                system = load_system(path)
-                resolution_order(system)
+                with open_system(resolve_system(target), args.fmus) as system:
+                    resolution_order(system)
                 problems = []
                 for warning in system.warnings:
-                    print(f"{path}: warning: {warning}")
+                    print(f"{target}: warning: {warning}")
             except SystemFileError as error:
                 problems = [str(error)]
         failures += bool(problems)
-        print(f"{path}: " + ("OK" if not problems else "\n  ".join(["problems:", *problems])))
+        print(f"{target}: " + ("OK" if not problems else "\n  ".join(["problems:", *problems])))
     return 1 if failures else 0
 
 
 def cmd_run(args):
-    from orchestration.cosim import run_system
+    from .orchestration.homing.results import run_homing_system
 
-    result = run_system(args.system, args.set, args.algorithm, args.stop_time, args.output, args.plot, args.R_f,
-                        args.step_size)
+    result = run_homing_system(args.system, args.set, args.plot, args.R_f, algorithm=args.algorithm,
+                               stop_time=args.stop_time, output=args.output, step_size=args.step_size,
+                               fmu_dir=args.fmus)
     print(json.dumps(result) if args.json else "\n".join(f"  {k:8s} {v}" for k, v in result.items()))
     return 0
 
@@ -225,7 +234,7 @@ def build_parser():
 
     lut_cmd = sub.add_parser("lut", help="Tortuga: brute-force steering LUT and its gain table")
     lut_cmd.add_argument("--step-deg", type=float, default=1.0, help="grid step of alpha_i in deg (default 1)")
-    lut_cmd.add_argument("--output", default="controllers/tortuga_steering/tortuga_lut.npz", help="LUT file (.npz)")
+    lut_cmd.add_argument("--output", default="tortuga_lut.npz", help="LUT file (.npz; default in the working directory)")
     lut_cmd.set_defaults(func=cmd_lut)
 
     opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law for one lambda (paper 1, eq. 22)")
@@ -241,8 +250,7 @@ def build_parser():
     opt.set_defaults(func=cmd_optimise)
 
     sw = sub.add_parser("sweep", help="lambda sweep of a coefficient table from chi0w: Table 3, Figs. 5a, 5b, 6")
-    sw.add_argument("--table", default=str(Path(__file__).resolve().parent.parent / "controllers/fourier_homing/table_b8.csv"),
-                    help="coefficient table (default Table B.8)")
+    sw.add_argument("--table", default=str(TABLE_B8), help="coefficient table (default Table B.8)")
     sw.add_argument("--output", default="results/sweep", help="folder for the table and plots")
     sw.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: local processes)")
     sw.set_defaults(func=cmd_sweep)
@@ -251,15 +259,18 @@ def build_parser():
     cmp_.add_argument("--lambdas", default="0.05,0.5,0.95", help="comma-separated weighting factors")
     cmp_.add_argument("--stop-time", type=float, default=1600.0, help="T_f in s (default 1600)")
     cmp_.add_argument("--output", default="results/table4.csv", help="CSV of the comparison")
+    cmp_.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     cmp_.set_defaults(func=cmd_compare_mpc)
 
     build = sub.add_parser("build", help="build the FMUs into build/fmus/")
     build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")
-    build.add_argument("--output", default="build/fmus", help="folder for the .fmu files")
+    build.add_argument("--output", default=str(DEFAULT_FMUS), help="folder for the .fmu files (default build/fmus)")
+    build.add_argument("--systems", default="build/systems", help="folder for the packed .ssp systems")
     build.set_defaults(func=cmd_build)
 
     validate = sub.add_parser("validate", help="check FMUs (fmpy validate) and SSP systems before running them")
     validate.add_argument("paths", nargs="*", help=".fmu files or systems (default: the built FMUs and shipped systems)")
+    validate.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     validate.set_defaults(func=cmd_validate)
 
     run = sub.add_parser("run", help="co-simulate an SSP system (.ssp, or a folder with SystemStructure.ssd)")
@@ -273,17 +284,16 @@ def build_parser():
     run.add_argument("--plot", help="PNG of trajectory, command and distance to the recovery point")
     run.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    run.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     run.set_defaults(func=cmd_run)
     return parser
 
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
-    from orchestration.master import RunError
-
     try:
         return args.func(args)
-    except (ValueError, RunError) as error:
+    except (ValueError, RuntimeError, OSError) as error:  # RunError is a RuntimeError
         print(f"seacosim {args.command}: error: {error}", file=sys.stderr)
         return 2
 

@@ -17,9 +17,15 @@ modelDescription.xml (units, ranges), and guards the FMI calls:
 
 pythonfmu finds the slave class with the pattern "class Name(Fmi2Slave):", so a wrapper
 imports this class under the name Fmi2Slave.
+
+Inside an FMU the component's modules are imported once per process, from the folder of the
+first instance; a host may delete that folder and instantiate again from a fresh one. So data
+files are read through `resource(path)`, in this instance's own resources folder.
 """
 
 import math
+import sys
+from pathlib import Path
 from typing import NamedTuple, Optional
 
 import numpy as np
@@ -107,13 +113,18 @@ class CheckedSlave(Fmi2Slave):
         self.invalid[name] = reason
         self.log(f"{reason}; the value is not taken and doStep is refused until it is set again", Fmi2Status.error)
 
-    def log(self, msg, status=Fmi2Status.ok, category=None, debug=None):
-        # the FMI logger takes the message as a printf format: a literal % must be doubled
-        super().log(msg.replace("%", "%%"), status, category, debug)
-
     def get_real(self, vrs):
         with np.errstate(all="ignore"):  # a non-finite output is reported by doStep
             return super().get_real(vrs)
+
+    def resource(self, path):
+        """A data file of the component (a path beside its module) in this instance's resources
+        folder; the path itself outside an FMU."""
+        if not self.resources:
+            return Path(path)
+        package = sys.modules[type(self).__module__.partition(".")[0]]
+        root = Path(package.__file__).parent
+        return Path(self.resources) / root.name / Path(path).relative_to(root)
 
     def output(self, name):
         """The value of output `name`; wrappers whose outputs feed through from inputs override it."""

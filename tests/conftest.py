@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from controllers.fourier_homing.coefficients import load_table
-from orchestration.homing import CHI0_WORST
+from seacosim.controllers.fourier_homing.coefficients import load_table
+from seacosim.orchestration.homing.runs import CHI0_WORST
 
 # MODEL-NOTES, paper 1, item 6: J_ISE (m^2 s), J_E (J) from chi0w with the corrected readings
 NOTES_FOURIER = {0.05: (3.788e6, 4.877e4), 0.50: (3.854e6, 4.620e4), 0.95: (4.430e6, 4.430e4)}

@@ -2,8 +2,8 @@
 
 from fmpy import read_model_description
 
-from orchestration.master import Instance
-from orchestration.system import Component
+from seacosim.orchestration.master import Instance
+from seacosim.orchestration.system import Component
 
 
 def instance(fmu, name="instance", parameters=None):

@@ -4,11 +4,11 @@ path are one function (closed_loop.make_simulator) run three ways: they must agr
 import numpy as np
 import pytest
 
-from orchestration.batch import BLOCK, simulate_batch
-from orchestration.closed_loop import HomingSetup, make_simulator
-from orchestration.homing import REFERENCE_LAWS, law_coefficients, simulate_one
-from fmus.medusa_plant.model import MedusaParams
-from fmus.thruster_power.model import PowerParams
+from seacosim.orchestration.homing.batch import BLOCK, simulate_batch
+from seacosim.orchestration.homing.closed_loop import HomingSetup, make_simulator
+from seacosim.orchestration.homing.runs import REFERENCE_LAWS, law_coefficients, simulate_one
+from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.fmus.thruster_power.model import PowerParams
 
 RUNS = [("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95)]
 

@@ -10,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from controllers.fourier_homing.model import fourier_law
-from orchestration.batch import simulate_batch
-from orchestration.cosim import SYSTEMS, run_system
-from orchestration.homing import CHI0_WORST, law_coefficients
-from orchestration.master import JACOBI, RunError, resolution_order, run
-from orchestration.system import SystemFileError, load_system
+from seacosim.controllers.fourier_homing.model import fourier_law
+from seacosim.orchestration.homing.batch import simulate_batch
+from seacosim.orchestration.cosim import SYSTEMS, run_system
+from seacosim.orchestration.homing.runs import CHI0_WORST, law_coefficients
+from seacosim.orchestration.master import JACOBI, RunError, resolution_order, run
+from seacosim.orchestration.system import SystemFileError, load_system
 from seacosim.fmu_build import ROOT
 
 FMU_DIR = ROOT / "build" / "fmus"
@@ -115,7 +115,7 @@ def test_broken_system_is_refused_before_the_run(tmp_path, built_fmus, edit, mes
 
 
 def test_type_mismatch_is_refused(tmp_path, built_fmus):
-    from orchestration.system import check_connections
+    from seacosim.orchestration.system import check_connections
 
     folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
         'startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"',

@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from orchestration.batch import simulate_batch
-from orchestration.closed_loop import HomingSetup
-from orchestration.homing import V_F
-from orchestration.metrics import reach_times
+from seacosim.orchestration.homing.batch import simulate_batch
+from seacosim.orchestration.homing.closed_loop import HomingSetup
+from seacosim.orchestration.homing.runs import V_F
+from seacosim.orchestration.homing.metrics import reach_times
 
 POINT_A = (-86.0, -19.0, np.pi / 2, 0.0, 0.0, 0.0)
 

@@ -13,8 +13,9 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from controllers.fourier_homing.model import fourier_law
-from fmus.medusa_plant.model import FAILED_STARBOARD, MedusaParams, step
+from seacosim.controllers.fourier_homing.model import fourier_law
+from seacosim.conventions import FAILED_STARBOARD
+from seacosim.fmus.medusa_plant.model import MedusaParams, step
 from seacosim.fmu_build import COMPONENTS, ROOT, build_fmu
 
 from fmu_helpers import instance

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
-from controllers.fourier_homing.model import fourier_law, fourier_series
-from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD
+from seacosim.controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
+from seacosim.controllers.fourier_homing.model import fourier_law, fourier_series
+from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD
 
 
 def literal_h(alpha, theta):

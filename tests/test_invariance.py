@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from fmus.medusa_plant.model import FAILED_PORT
-from orchestration.closed_loop import HomingSetup
-from orchestration.homing import law_coefficients, simulate_one
-from orchestration.batch import simulate_batch
+from seacosim.conventions import FAILED_PORT
+from seacosim.orchestration.homing.closed_loop import HomingSetup
+from seacosim.orchestration.homing.runs import law_coefficients, simulate_one
+from seacosim.orchestration.homing.batch import simulate_batch
 
 
 def rotated(ic, phi, x_r=0.0, y_r=0.0):

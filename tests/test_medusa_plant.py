@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from fmus.medusa_plant.model import (
+from seacosim.fmus.medusa_plant.model import (
     FAILED_NONE,
     FAILED_PORT,
     FAILED_STARBOARD,

@@ -2,12 +2,12 @@
 
 import numpy as np
 
-from controllers.mpc_homing.model import MpcSettings, _window_cost, plan, shifted
-from fmus.medusa_plant.model import MedusaParams
-from fmus.thruster_power.model import PowerParams
-from orchestration.cosim import SYSTEMS
-from orchestration.master import run
-from orchestration.system import load_system
+from seacosim.controllers.mpc_homing.model import MpcSettings, _window_cost, plan, shifted
+from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.fmus.thruster_power.model import PowerParams
+from seacosim.orchestration.cosim import SYSTEMS
+from seacosim.orchestration.master import run
+from seacosim.orchestration.system import load_system
 
 CHI0W = (70.26, 70.26, 5.14, 0.0, 0.0, 0.0)
 

@@ -4,11 +4,11 @@ it writes and FourierHoming.fmu reading it."""
 import numpy as np
 import pytest
 
-from controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
-from orchestration.batch import simulate_batch
-from orchestration.homing import CHI0_WORST
-from orchestration.metrics import standardised_costs
-from orchestration.optimise import GASettings, j_max, optimise, sample_initial_conditions
+from seacosim.controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
+from seacosim.orchestration.homing.batch import simulate_batch
+from seacosim.orchestration.homing.runs import CHI0_WORST
+from seacosim.orchestration.homing.metrics import standardised_costs
+from seacosim.orchestration.homing.design import GASettings, j_max, optimise, sample_initial_conditions
 
 
 def test_initial_conditions_follow_section_4_1():
@@ -55,7 +55,7 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
 
 
 def test_fourier_fmu_reads_a_written_coefficient_table(tmp_path, built_fmus):
-    from orchestration.cosim import run_system
+    from seacosim.orchestration.cosim import run_system
 
     theta = theta_for_lambda(0.5) * np.linspace(0.97, 1.03, 11)
     table = tmp_path / "theta.csv"

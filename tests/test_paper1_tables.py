@@ -2,9 +2,9 @@
 
 import pytest
 
-from orchestration.batch import simulate_batch
-from orchestration.homing import law_coefficients
-from orchestration.metrics import standardised_costs
+from seacosim.orchestration.homing.batch import simulate_batch
+from seacosim.orchestration.homing.runs import law_coefficients
+from seacosim.orchestration.homing.metrics import standardised_costs
 
 from conftest import NOTES_FOURIER, PAPER_SWITCHING
 

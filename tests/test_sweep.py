@@ -6,8 +6,8 @@ import time
 
 import pytest
 
-from orchestration.executor import executor, sweep
-from orchestration.sweep import lambda_sweep, write_sweep
+from seacosim.orchestration.executor import executor, sweep
+from seacosim.orchestration.homing.sweep import lambda_sweep, write_sweep
 
 from test_paper1_tables import TABLE3
 

@@ -3,8 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from controllers.switching_homing.model import SwitchingParams, switching_law
-from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD
+from seacosim.controllers.switching_homing.model import SwitchingParams, switching_law
+from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD
 
 COEFFS = np.array(SwitchingParams())
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, thruster_power, vehicle_power
+from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, thruster_power, vehicle_power
 
 P = PowerParams()
 

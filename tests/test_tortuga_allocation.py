@@ -4,7 +4,7 @@ import control
 import numpy as np
 import pytest
 
-from fmus.tortuga_allocation.model import (
+from seacosim.fmus.tortuga_allocation.model import (
     VECTORED,
     TortugaParams,
     allocate,
@@ -74,7 +74,7 @@ def test_rho_is_tan_p_for_table_1_layout():
 
 
 def test_analytic_gradients_match_finite_differences():
-    from controllers.tortuga_steering.optimise import evaluate
+    from seacosim.controllers.tortuga_steering.online import evaluate
 
     for _ in range(5):
         alpha, beta = RNG.uniform(-3, 3, 4), RNG.uniform(-3, 3)

@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 
-from fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed
-from orchestration.cosim import SYSTEMS
-from orchestration.master import run
-from orchestration.system import apply_overrides, load_system
+from seacosim.fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed
+from seacosim.orchestration.cosim import SYSTEMS
+from seacosim.orchestration.master import run
+from seacosim.orchestration.system import apply_overrides, load_system
 
 from fmu_helpers import instance
 
@@ -83,9 +83,9 @@ def test_bad_steering_input_is_refused_or_falls_back(built_fmus):
 
 
 def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
-    from controllers.tortuga_steering import fmu as steering_fmu
-    from controllers.tortuga_steering.lut import load, lookup
-    from controllers.tortuga_steering.optimise import Solution
+    from seacosim.controllers.tortuga_steering import fmu as steering_fmu
+    from seacosim.controllers.tortuga_steering.lut import load, lookup
+    from seacosim.controllers.tortuga_steering.online import Solution
 
     monkeypatch.setattr(steering_fmu, "solve", lambda *args, **kw: Solution(np.zeros(4), 0.0, False, False, 1, 0.0))
     slave = steering_fmu.TortugaSteering(instance_name="unit")
@@ -96,7 +96,7 @@ def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
 
 
 def test_hysteresis_holds_alpha_while_beta_d_wobbles():
-    from controllers.tortuga_steering import fmu as steering_fmu
+    from seacosim.controllers.tortuga_steering import fmu as steering_fmu
 
     slave = steering_fmu.TortugaSteering(instance_name="wobble")
     slave.initialize()

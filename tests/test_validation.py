@@ -7,10 +7,10 @@ import sys
 
 import pytest
 
-from fmus.medusa_plant.model import MedusaParams
-from orchestration.batch import simulate_batch
-from orchestration.closed_loop import HomingSetup
-from orchestration.homing import law_coefficients, simulate_one
+from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.orchestration.homing.batch import simulate_batch
+from seacosim.orchestration.homing.closed_loop import HomingSetup
+from seacosim.orchestration.homing.runs import law_coefficients, simulate_one
 from seacosim.cli import main
 
 THETA = law_coefficients("fourier", 0.05)

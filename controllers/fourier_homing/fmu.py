@@ -2,11 +2,11 @@
 
 import numpy as np
 
-from controllers.fourier_homing.coefficients import COLUMNS, TABLE_B8, theta_for_lambda
-from controllers.fourier_homing.model import fourier_law
-from controllers.homing_ports import HOMING_PORTS
-from seacosim.fmi_slave import PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from .coefficients import COLUMNS, TABLE_B8, theta_for_lambda
+from .model import fourier_law
+from ..homing_ports import HOMING_PORTS
+from ...fmi_slave import PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _ROW = dict(zip(COLUMNS[1:], theta_for_lambda(0.05)))
 COEFFICIENT_PORTS = tuple(
@@ -31,7 +31,7 @@ class FourierHoming(Fmi2Slave):
             self.theta = np.array([getattr(self, name) for name in COLUMNS[1:]])
             return
         try:
-            table = self.coefficients_file or TABLE_B8
+            table = self.coefficients_file or self.resource(TABLE_B8)
             self.theta = theta_for_lambda(getattr(self, "lambda"), table)  # "lambda" is a keyword
         except ValueError as error:
             self._refuse("lambda", str(error))

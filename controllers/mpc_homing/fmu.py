@@ -2,11 +2,11 @@
 
 import math
 
-from controllers.homing_ports import HOMING_PORTS
-from controllers.mpc_homing.model import MpcSettings, plan, shifted
-from fmus.medusa_plant.model import MedusaParams
-from seacosim.fmi_slave import INPUT, PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from ..homing_ports import HOMING_PORTS
+from .model import MpcSettings, plan, shifted
+from ...fmus.medusa_plant.model import MedusaParams
+from ...fmi_slave import INPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _S = MpcSettings()
 _STATE = ("x", "y", "psi", "u", "v", "r")

@@ -1,9 +1,9 @@
 """SwitchingHoming FMU: the switching reference law of model.py (eqs. 35-36) behind FMI ports."""
 
-from controllers.switching_homing.model import SwitchingParams, switching_law
-from controllers.homing_ports import HOMING_PORTS
-from seacosim.fmi_slave import PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from .model import SwitchingParams, switching_law
+from ..homing_ports import HOMING_PORTS
+from ...fmi_slave import PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _S = SwitchingParams()
 

@@ -10,9 +10,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from controllers.bearing import bearing_cos_sin
-from fmus.medusa_plant.model import FAILED_PORT, FAILED_STARBOARD, saturate
-from seacosim.jit import jitable
+from ..bearing import bearing_cos_sin
+from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
+from ...jit import jitable
 
 
 class SwitchingParams(NamedTuple):

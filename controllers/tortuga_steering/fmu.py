@@ -4,11 +4,11 @@ resource) refined online by COBYLA, with a hysteresis so that alpha does not cha
 import numpy as np
 from pythonfmu.enums import Fmi2Status
 
-from controllers.tortuga_steering.lut import SHIPPED, load, lookup
-from controllers.tortuga_steering.optimise import solve, within_tolerances
-from fmus.tortuga_allocation.model import TortugaParams, wrap
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from .lut import SHIPPED, load, lookup
+from .online import solve, within_tolerances
+from ...fmus.tortuga_allocation.model import TortugaParams, wrap
+from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 
 class TortugaSteering(Fmi2Slave):
@@ -29,7 +29,7 @@ class TortugaSteering(Fmi2Slave):
         self.beta_used, self.rho_used, self.alpha = None, None, [0.0] * 4
 
     def initialize(self):
-        self.lut = load(SHIPPED)
+        self.lut = load(self.resource(SHIPPED))
 
     def output(self, name):
         if not hasattr(self, "lut"):

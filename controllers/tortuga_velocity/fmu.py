@@ -1,8 +1,8 @@
 """TortugaVelocity FMU: speed and heading demand to tau (model.py), with a step of beta_d."""
 
-from controllers.tortuga_velocity.model import VelocityGains, control
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from .model import VelocityGains, control
+from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _K = VelocityGains()
 _FEEDTHROUGH = ("psi", "u", "v", "r")

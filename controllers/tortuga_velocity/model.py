@@ -9,8 +9,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from fmus.tortuga_allocation.model import wrap
-from seacosim.jit import jitable
+from ...fmus.tortuga_allocation.model import wrap
+from ...jit import jitable
 
 
 class VelocityGains(NamedTuple):

@@ -1,9 +1,10 @@
 """MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI 2.0 co-simulation ports."""
 
-from fmus.medusa_plant.model import FAILED_NONE, FAILED_PORT, MedusaParams, saturate, step
-from fmus.plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
-from seacosim.fmi_slave import INPUT, PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from ...conventions import FAILED_NONE, FAILED_PORT, saturate
+from .model import MedusaParams, step
+from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
+from ...fmi_slave import INPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _P = MedusaParams()
 PARAMETER_PORTS = (

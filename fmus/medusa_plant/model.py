@@ -13,12 +13,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from seacosim.jit import jitable
+from ...conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD, saturate
+from ...jit import jitable
 
-# failed_thruster codes (DESIGN.md's FMI boundary)
-FAILED_NONE = 0
-FAILED_STARBOARD = 1
-FAILED_PORT = 2
 
 
 class MedusaParams(NamedTuple):
@@ -37,12 +34,6 @@ class MedusaParams(NamedTuple):
     m_r: float = 4.64  # kg m^2, yaw inertia incl. added inertia
     a_min: float = -60.0  # percent, safe command interval of eq. 17
     a_max: float = 60.0  # percent
-
-
-@jitable
-def saturate(a, a_min, a_max):
-    """Clamp a command to [a_min, a_max] (eqs. 17 and 26)."""
-    return np.minimum(a_max, np.maximum(a_min, a))
 
 
 @jitable

@@ -1,8 +1,8 @@
 """ThrusterPower FMU: the L-model power of one stern thruster (model.py) and its energy."""
 
-from fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from .model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
+from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _P = PowerParams()
 PARAMETER_PORTS = (

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from seacosim.jit import jitable
+from ...jit import jitable
 
 
 class PowerParams(NamedTuple):

@@ -2,9 +2,9 @@
 
 import numpy as np
 
-from fmus.tortuga_allocation.model import TortugaParams, allocate
-from seacosim.fmi_slave import INPUT, OUTPUT, PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from .model import TortugaParams, allocate
+from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _P = TortugaParams()
 _ALL_INPUTS = ("tau_x", "tau_y", "tau_n", "alpha_1", "alpha_2", "alpha_3", "alpha_4")

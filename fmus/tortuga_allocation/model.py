@@ -26,7 +26,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from seacosim.jit import jitable
+from ...jit import jitable
 
 N_THRUSTERS = 4
 

@@ -1,9 +1,9 @@
 """TortugaPlant FMU: the horizontal 3-DOF Tortuga model of model.py behind FMI ports."""
 
-from fmus.tortuga_plant.model import TortugaPlantParams, step
-from fmus.plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
-from seacosim.fmi_slave import INPUT, PARAMETER, Port
-from seacosim.fmi_slave import CheckedSlave as Fmi2Slave
+from .model import TortugaPlantParams, step
+from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
+from ...fmi_slave import INPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
 
 _P = TortugaPlantParams()
 _UNITS = {"m_u": "kg", "m_v": "kg", "I_z": "kg.m2", "D_u": "kg/s", "D_v": "kg/s", "D_r": "kg.m2/s",

@@ -7,24 +7,26 @@ from pathlib import Path
 
 import numpy as np
 
-from seacosim.fmu_build import COMPONENTS, build_fmu
-from orchestration.batch import simulate_batch
-from orchestration.cosim import run_system
-from orchestration.closed_loop import TRAJECTORY_COLUMNS, HomingSetup
-from orchestration.homing import CHI0_WORST, law_coefficients, simulate_one, summary
-from orchestration.metrics import standardised_costs
-from orchestration.plots import plot_homing
+from ...components import COMPONENTS
+from ...fmu_build import build_fmu
+from ..cosim import DEFAULT_FMUS
+from .batch import simulate_batch
+from .closed_loop import TRAJECTORY_COLUMNS, HomingSetup
+from .runs import CHI0_WORST, law_coefficients, simulate_one, summary
+from .metrics import standardised_costs
+from .plots import plot_homing
+from .results import run_homing_system
 
 RUNS = (("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95))
 
 
-def run_demo(output="results", setup=HomingSetup()):
+def run_demo(output="results", setup=HomingSetup(), fmu_dir=DEFAULT_FMUS):
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
     for name in COMPONENTS:
-        print(f"built {build_fmu(name)}")
+        print(f"built {build_fmu(name, fmu_dir)}")
     csv_path, png_path = output / "medusa_fourier.csv", output / "medusa_fourier.png"
-    metrics = run_system("medusa_fourier", output=csv_path, plot=png_path)
+    metrics = run_homing_system("medusa_fourier", output=csv_path, plot=png_path, fmu_dir=fmu_dir)
     print("\nco-simulation of the FMUs, system medusa_fourier (FourierHoming, lambda = 0.05), Gauss-Seidel:")
     print("\n".join(f"  {key:8s} {value}" for key, value in metrics.items()))
     print(f"wrote {csv_path} and {png_path}\n")

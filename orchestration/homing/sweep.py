@@ -8,9 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.fourier_homing.coefficients import TABLE_B8, load_table
-from orchestration.homing import CHI0_WORST, law_coefficients, simulate_one
-from orchestration.metrics import standardised_costs
+from ...controllers.fourier_homing.coefficients import TABLE_B8, load_table
+from .runs import CHI0_WORST, law_coefficients, simulate_one
+from .metrics import standardised_costs
 
 
 def sweep_point(job):
@@ -43,7 +43,7 @@ def write_sweep(rows, folder, table=TABLE_B8):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from controllers.fourier_homing.model import fourier_series
+    from ...controllers.fourier_homing.model import fourier_series
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

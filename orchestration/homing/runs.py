@@ -3,19 +3,19 @@ condition, and what comes out (costs, times to reach, the trajectory)."""
 
 import numpy as np
 
-from controllers.fourier_homing.coefficients import TABLE_B8, theta_for_lambda
-from controllers.fourier_homing.model import fourier_law
-from controllers.switching_homing.model import SwitchingParams, switching_law
-from fmus.medusa_plant.model import MedusaParams
-from fmus.thruster_power.model import PowerParams
-from orchestration.closed_loop import (
+from ...controllers.fourier_homing.coefficients import TABLE_B8, theta_for_lambda
+from ...controllers.fourier_homing.model import fourier_law
+from ...controllers.switching_homing.model import SwitchingParams, switching_law
+from ...fmus.medusa_plant.model import MedusaParams
+from ...fmus.thruster_power.model import PowerParams
+from .closed_loop import (
     TRAJECTORY_COLUMNS,
     HomingSetup,
     make_simulator,
     validate_initial_state,
     validate_setup,
 )
-from orchestration.metrics import reach_times, total_cost
+from .metrics import reach_times, total_cost
 
 # paper 1, section 4.1: the worst initial condition for lambda = 0.05
 CHI0_WORST = (70.26, 70.26, 5.14, 0.0, 0.0, 0.0)

@@ -1,8 +1,24 @@
 """What a MEDUSA homing co-simulation's results say: costs, times to reach, figures."""
 
+from pathlib import Path
+
 import numpy as np
 
-from orchestration.metrics import reach_times
+from ..cosim import run_system
+from ..system import SystemFileError
+from .metrics import reach_times
+
+
+def run_homing_system(system_path, sets=(), plot=None, R_f=5.0, **run_options):
+    """Run a system (`cosim.run_system`) and evaluate it: the homing metrics of a MEDUSA system,
+    the final time of any other; with `plot`, the PNG of a MEDUSA run."""
+    system, columns, rows = run_system(system_path, sets, **run_options)
+    if plot:
+        if not any(c.model.modelName == "MedusaPlant" for c in system.components.values()):
+            raise SystemFileError(f"--plot needs a MedusaPlant component in {system.name}")
+        Path(plot).parent.mkdir(parents=True, exist_ok=True)
+        plot_run(columns, rows, system, plot, R_f)
+    return homing_metrics(columns, rows, system, R_f) or {"stop_time": rows[-1][0]}
 
 
 def homing_metrics(columns, rows, system, R_f=5.0):
@@ -43,7 +59,7 @@ def _recovery_point(system):
 
 def plot_run(columns, rows, system, path, R_f=5.0):
     """Trajectory, thruster command and distance to the recovery point of a homing run."""
-    from orchestration.plots import plot_homing
+    from .plots import plot_homing
 
     names = {c.model.modelName: c.name for c in system.components.values()}
     plant = names["MedusaPlant"]

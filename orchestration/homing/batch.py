@@ -13,15 +13,16 @@ core independent work to overlap; the threads (prange) take whole blocks.
 
 from functools import lru_cache
 
-import seacosim.jit  # noqa: F401  (first: it loads SVML before numba is imported)
-import numba  # noqa: E402
 import numpy as np
 
-from controllers.fourier_homing.model import N_COEFFICIENTS, fourier_law
-from controllers.switching_homing.model import SwitchingParams, switching_law
-from fmus.medusa_plant.model import MedusaParams
-from fmus.thruster_power.model import PowerParams, blade_angle_terms
-from orchestration.closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
+from ...controllers.fourier_homing.model import N_COEFFICIENTS, fourier_law
+from ...controllers.switching_homing.model import SwitchingParams, switching_law
+from ...fmus.medusa_plant.model import MedusaParams
+from ...fmus.thruster_power.model import PowerParams, blade_angle_terms
+from ...jit import numba_enabled
+from .closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
+
+numba = numba_enabled()
 
 # law name -> (law, number of coefficients)
 LAWS = {"fourier": (fourier_law, N_COEFFICIENTS), "switching": (switching_law, len(SwitchingParams._fields))}

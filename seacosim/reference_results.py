@@ -11,11 +11,12 @@ from pathlib import Path
 
 import numpy as np
 
-from controllers.fourier_homing.coefficients import theta_for_lambda
-from controllers.fourier_homing.model import fourier_law
-from controllers.switching_homing.model import SwitchingParams, switching_law
-from fmus.medusa_plant.model import FAILED_STARBOARD, MedusaParams, step
-from fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
+from .controllers.fourier_homing.coefficients import theta_for_lambda
+from .controllers.fourier_homing.model import fourier_law
+from .controllers.switching_homing.model import SwitchingParams, switching_law
+from .conventions import FAILED_STARBOARD
+from .fmus.medusa_plant.model import MedusaParams, step
+from .fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
 
 ROOT = Path(__file__).resolve().parent.parent
 FOLDERS = {

@@ -12,7 +12,7 @@ from typing import NamedTuple
 import nlopt
 import numpy as np
 
-from fmus.tortuga_allocation.model import (
+from ...fmus.tortuga_allocation.model import (
     TortugaParams,
     attenuations,
     direction_error,
