@@ -16,7 +16,7 @@ demo: $(STAMP)
 	$(BIN)/seacosim demo --output results
 
 fmus: $(STAMP)
-	$(BIN)/python build/build_fmus.py
+	$(BIN)/seacosim build
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
@@ -25,4 +25,4 @@ bench: fmus
 	for script in bench/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
 clean:
-	rm -rf $(VENV) results build/fmus
+	rm -rf $(VENV) results build/fmus build/systems

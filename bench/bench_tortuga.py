@@ -17,7 +17,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
 
-from seacosim.controllers.tortuga_steering import lut  # noqa: E402
+from seacosim.controllers.tortuga_steering import lut, lut_search  # noqa: E402
 from seacosim.controllers.tortuga_steering.online import solve  # noqa: E402
 from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible  # noqa: E402
 
@@ -25,9 +25,9 @@ P = TortugaParams()
 
 
 def lut_seconds(beta):
-    lut.best_configurations(beta, p=P)  # compile
+    lut_search.best_configurations(beta, p=P)  # compile
     t0 = time.perf_counter()
-    lut.best_configurations(beta, p=P)
+    lut_search.best_configurations(beta, p=P)
     return time.perf_counter() - t0
 
 

@@ -1,11 +1,7 @@
-"""Build the FMUs into build/fmus/ (the logic lives in seacosim/fmu_build.py)."""
+"""Build the FMUs into build/fmus/ and the systems into build/systems/: `seacosim build` as a
+script (the logic lives in seacosim/fmu_build.py; seacosim must be installed, e.g. `make fmus`)."""
 
-import sys
-from pathlib import Path
-
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from seacosim.fmu_build import main  # noqa: E402
+from seacosim.fmu_build import main
 
 if __name__ == "__main__":
     main()

@@ -5,7 +5,7 @@
 2. FourierHoming.fmu and SwitchingHoming.fmu driven by the recorded plant outputs (x, y, psi)
    of a homing run, as a hardware-in-the-loop bench would replay a logged trajectory.
 
-Run `make fmus` first; results go to the folder given (default results/standalone/).
+Run `seacosim build` (or `make fmus`) first; results go to the folder given (default results/standalone/).
 """
 
 import csv
@@ -13,8 +13,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
-FMUS = ROOT / "build" / "fmus"
+FMUS = Path("build") / "fmus"  # `seacosim build` writes them there, in the working directory
 FMPY = [sys.executable, "-m", "fmpy"]  # the `fmpy` command of this environment
 
 
@@ -58,7 +57,7 @@ def controller_on_recorded_plant(folder, fmu_name, recorded):
     return fmpy_simulate(FMUS / f"{fmu_name}.fmu", folder / f"{fmu_name}_result.csv", recorded[-1][0], inputs)
 
 
-def main(folder=ROOT / "results" / "standalone"):
+def main(folder=Path("results") / "standalone"):
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     columns, rows = plant_with_commands(folder)

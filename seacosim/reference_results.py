@@ -2,10 +2,11 @@
 per component folder (<Name>_ref.csv), computed from the component's model.py, which the FMU
 must reproduce (tests/test_reference_results.py).
 
-`python -m seacosim.reference` rewrites the CSVs.
+`python -m seacosim.reference_results` rewrites the CSVs (a developer's tool: they are tracked files).
 """
 
 import csv
+import importlib
 import math
 from pathlib import Path
 
@@ -18,12 +19,15 @@ from .conventions import FAILED_STARBOARD
 from .fmus.medusa_plant.model import MedusaParams, step
 from .fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
 
-ROOT = Path(__file__).resolve().parent.parent
+def _folder(package):
+    return Path(importlib.import_module(f".{package}", __package__).__file__).parent
+
+
 FOLDERS = {
-    "MedusaPlant": ROOT / "fmus" / "medusa_plant",
-    "ThrusterPower": ROOT / "fmus" / "thruster_power",
-    "FourierHoming": ROOT / "controllers" / "fourier_homing",
-    "SwitchingHoming": ROOT / "controllers" / "switching_homing",
+    "MedusaPlant": _folder("fmus.medusa_plant"),
+    "ThrusterPower": _folder("fmus.thruster_power"),
+    "FourierHoming": _folder("controllers.fourier_homing"),
+    "SwitchingHoming": _folder("controllers.switching_homing"),
 }
 # the scenarios: parameters of the FMU, and the swept or stepped inputs
 PLANT = {"parameters": {"x0": 0.0, "y0": 0.0, "psi0": 0.0, "failed_thruster": 1, "fault_time": 50.0},

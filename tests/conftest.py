@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -23,15 +25,14 @@ def chi0w():
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
     """All FMUs, built from this checkout into a temporary folder: {name: path}."""
-    from seacosim.fmu_build import COMPONENTS, build_fmu
+    from seacosim.components import COMPONENTS
+    from seacosim.fmu_build import build_fmu
 
     folder = tmp_path_factory.mktemp("fmus")
     return {name: build_fmu(name, folder) for name in COMPONENTS}
 
 
 @pytest.fixture(scope="session")
-def built_fmus():
-    """The FMUs in build/fmus/, where the shipped systems look for them."""
-    from seacosim.fmu_build import COMPONENTS, build_fmu
-
-    return {name: build_fmu(name) for name in COMPONENTS}
+def fmu_dir(fmus):
+    """The folder of the built FMUs, where the shipped systems' FMUs are looked for."""
+    return Path(fmus["MedusaPlant"]).parent

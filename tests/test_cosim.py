@@ -12,36 +12,36 @@ import pytest
 
 from seacosim.controllers.fourier_homing.model import fourier_law
 from seacosim.orchestration.homing.batch import simulate_batch
-from seacosim.orchestration.cosim import SYSTEMS, run_system
+from seacosim.orchestration.homing.results import run_homing_system
+from seacosim.orchestration.shipped import SYSTEMS
+from seacosim.orchestration.homing.closed_loop import HomingSetup
 from seacosim.orchestration.homing.runs import CHI0_WORST, law_coefficients
 from seacosim.orchestration.master import JACOBI, RunError, resolution_order, run
-from seacosim.orchestration.system import SystemFileError, load_system
-from seacosim.fmu_build import ROOT
-
-FMU_DIR = ROOT / "build" / "fmus"
+from seacosim.fmu_build import pack_system
+from seacosim.orchestration.system import SystemFileError, load_system, open_system
 
 
-def system_copy(tmp_path, name, edit=lambda text: text):
+def system_copy(tmp_path, name, fmu_dir, edit=lambda text: text):
     """A shipped system copied to tmp_path with its FMU paths made absolute, then edited."""
     folder = tmp_path / name
     shutil.copytree(SYSTEMS[name], folder)
     ssd = folder / "SystemStructure.ssd"
-    ssd.write_text(edit(ssd.read_text().replace("../../../build/fmus/", f"{FMU_DIR}/")))
+    ssd.write_text(edit(ssd.read_text().replace('source="resources/', f'source="{fmu_dir}/')))
     return folder
 
 
 @pytest.mark.parametrize("law, lam", [("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95), ("switching", None)])
-def test_gauss_seidel_cosimulation_equals_batch_engine(law, lam, built_fmus):
+def test_gauss_seidel_cosimulation_equals_batch_engine(law, lam, fmu_dir):
     system = "medusa_fourier" if law == "fourier" else "medusa_switching"
     sets = [f"Controller.lambda={lam}"] if lam is not None else []
-    cosim = run_system(system, sets)
+    cosim = run_homing_system(system, sets, fmu_dir=fmu_dir)
     batch = simulate_batch(law, CHI0_WORST, law_coefficients(law, lam))[0]
     assert cosim["J_ISE"] == pytest.approx(batch[0], rel=1e-9)
     assert cosim["J_E"] == pytest.approx(batch[1], rel=1e-9)
     assert cosim["t_first"] == pytest.approx(batch[2] * 0.1) and cosim["t_stay"] == pytest.approx(batch[3] * 0.1)
 
 
-def test_swapping_the_law_is_one_component(built_fmus):
+def test_swapping_the_law_is_one_component(fmu_dir):
     from lxml import etree
 
     def parts(name):
@@ -57,13 +57,15 @@ def test_swapping_the_law_is_one_component(built_fmus):
     assert set(fourier[0]) == set(switching[0])
 
 
-def test_libcosim_runs_the_system_file_unchanged_and_equals_jacobi(tmp_path, built_fmus):
+def test_libcosim_runs_the_packed_archive_and_equals_jacobi(tmp_path, fmu_dir):
     n = 16000
     path = tmp_path / "libcosim.npy"
+    archive = pack_system(SYSTEMS["medusa_fourier"], fmu_dir, tmp_path / "medusa_fourier.ssp")
     subprocess.run([sys.executable, str(Path(__file__).with_name("libcosim_trajectory.py")),
-                    str(SYSTEMS["medusa_fourier"]), str(path), str(n)], check=True, capture_output=True)
+                    str(archive), str(path), str(n)], check=True, capture_output=True)
     theirs = np.load(path)
-    columns, rows = run(load_system(SYSTEMS["medusa_fourier"]), JACOBI)
+    with open_system(archive) as system:
+        columns, rows = run(system, JACOBI)
     ours = np.array(rows)[1:, [columns.index(f"Plant.{name}") for name in ("x", "y", "psi", "u", "v", "r")]]
     assert theirs.shape == ours.shape == (n, 6)
     # relative to each signal's range: the two differ by ulps from step 2 on (libcosim steps the
@@ -74,8 +76,8 @@ def test_libcosim_runs_the_system_file_unchanged_and_equals_jacobi(tmp_path, bui
     assert J_ISE(theirs) == pytest.approx(J_ISE(ours), rel=1e-9)
 
 
-def test_jacobi_delays_the_controller_by_one_step(built_fmus):
-    system = load_system(SYSTEMS["medusa_fourier"])
+def test_jacobi_delays_the_controller_by_one_step(fmu_dir):
+    system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
     columns, rows = run(system, JACOBI, stop_time=100.0)
     data = np.array(rows)
     x, y, psi, a = (data[:, columns.index(c)] for c in ("Plant.x", "Plant.y", "Plant.psi", "Controller.a_port"))
@@ -83,8 +85,8 @@ def test_jacobi_delays_the_controller_by_one_step(built_fmus):
     law = np.array([fourier_law(*s, theta, 0.0, 0.0, -60.0, 60.0, 1)[0] for s in zip(x, y, psi)])
     assert a[1:] == pytest.approx(law[:-1], abs=1e-9)  # the command of t_i is the law at t_(i-1)
     assert np.max(np.abs(a[1:] - law[1:])) > 1.0  # and not the law at t_i
-    gauss_seidel = run_system("medusa_fourier")
-    jacobi = run_system("medusa_fourier", algorithm=JACOBI)
+    gauss_seidel = run_homing_system("medusa_fourier", fmu_dir=fmu_dir)
+    jacobi = run_homing_system("medusa_fourier", algorithm=JACOBI, fmu_dir=fmu_dir)
     print(f"\nJacobi vs Gauss-Seidel from chi0w, lambda 0.05: J_ISE {jacobi['J_ISE'] / gauss_seidel['J_ISE'] - 1:+.3%}, "
           f"J_E {jacobi['J_E'] / gauss_seidel['J_E'] - 1:+.3%}")
     assert jacobi["J_ISE"] != gauss_seidel["J_ISE"]
@@ -106,32 +108,32 @@ def test_jacobi_delays_the_controller_by_one_step(built_fmus):
          "Power.E is a output, not an input"),
     ],
 )
-def test_broken_system_is_refused_before_the_run(tmp_path, built_fmus, edit, message):
-    folder = system_copy(tmp_path, "medusa_fourier", edit)
+def test_broken_system_is_refused_before_the_run(tmp_path, fmu_dir, edit, message):
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, edit)
     with pytest.raises(SystemFileError, match=message.replace("(", r"\(")):
         load_system(folder)
     done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", str(folder)], capture_output=True, text=True)
     assert done.returncode != 0 and message in done.stderr
 
 
-def test_type_mismatch_is_refused(tmp_path, built_fmus):
+def test_type_mismatch_is_refused(tmp_path, fmu_dir):
     from seacosim.orchestration.system import check_connections
 
-    folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, lambda t: t.replace(
         'startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"',
         'startElement="Plant" startConnector="x" endElement="Controller" endConnector="failed_thruster"'))
     with pytest.raises(SystemFileError, match="failed_thruster is a parameter"):
         load_system(folder)
     # none of the shipped FMUs has an Integer input: make the controller's x one
-    system = load_system(SYSTEMS["medusa_fourier"])
+    system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
     next(v for v in system.components["Controller"].model.modelVariables if v.name == "x").type = "Integer"
     with pytest.raises(SystemFileError, match="type Real does not match Integer"):
         check_connections(system)
 
 
-def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, built_fmus):
+def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, fmu_dir):
     loop = '<ssd:Connection startElement="Power" startConnector="P" endElement="Controller" endConnector="x"/>'
-    folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, lambda t: t.replace(
         '<ssd:Connection startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"/>', loop))
     system = load_system(folder)
     with pytest.raises(SystemFileError, match="algebraic loop under Gauss-Seidel: .*Controller.*Power"):
@@ -140,19 +142,19 @@ def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, built_fmus):
     assert len(rows) == 11
 
 
-def test_unconnected_input_is_warned(tmp_path, built_fmus):
-    folder = system_copy(tmp_path, "medusa_fourier", lambda t: t.replace(
+def test_unconnected_input_is_warned(tmp_path, fmu_dir):
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, lambda t: t.replace(
         '<ssd:Connection startElement="Plant" startConnector="r" endElement="Power" endConnector="r"/>', ""))
     system = load_system(folder)
     assert any("input Power.r is not connected" in w for w in system.warnings)
 
 
-def test_fmu_failure_midway_keeps_the_results_and_names_the_fmu(tmp_path, built_fmus):
+def test_fmu_failure_midway_keeps_the_results_and_names_the_fmu(tmp_path, fmu_dir):
     output = tmp_path / "run.csv"
     # thrust 280 times the paper's: the Euler step diverges within a second
     with pytest.raises(RunError, match=r"FMU (Plant|Power) failed at t = [0-9.]+ s with status Discard: .*non-finite") \
             as error:
-        run_system("medusa_fourier", ["Plant.K=1"], output=output)
+        run_homing_system("medusa_fourier", ["Plant.K=1"], output=output, fmu_dir=fmu_dir)
     assert error.value.time > 0.0
     with open(output) as f:
         rows = list(csv.reader(f))
@@ -160,11 +162,11 @@ def test_fmu_failure_midway_keeps_the_results_and_names_the_fmu(tmp_path, built_
     assert len(rows) == round(error.value.time / 0.1) + 2  # header + t_0 .. t_fail
 
 
-def test_cli_run_writes_cross_check_csv_plot_and_metrics(tmp_path, built_fmus):
+def test_cli_run_writes_cross_check_csv_plot_and_metrics(tmp_path, fmu_dir):
     output, plot = tmp_path / "run.csv", tmp_path / "run.png"
     done = subprocess.run(
         [sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--set", "Controller.lambda=0.5",
-         "--stop-time", "200", "--output", str(output), "--plot", str(plot), "--json"],
+         "--stop-time", "200", "--output", str(output), "--plot", str(plot), "--json", "--fmus", str(fmu_dir)],
         capture_output=True, text=True, check=True,
     )
     import json
@@ -175,7 +177,7 @@ def test_cli_run_writes_cross_check_csv_plot_and_metrics(tmp_path, built_fmus):
     assert header.startswith('"time","') and '"Plant.x"' in header
     assert plot.stat().st_size > 10_000
     batch = simulate_batch("fourier", CHI0_WORST, law_coefficients("fourier", 0.5),
-                           setup=__import__("orchestration.closed_loop", fromlist=["HomingSetup"]).HomingSetup(n_steps=2000))
+                           setup=HomingSetup(n_steps=2000))
     assert metrics["J_ISE"] == pytest.approx(batch[0, 0], rel=1e-9)
 
 
@@ -184,7 +186,7 @@ def test_cli_run_writes_cross_check_csv_plot_and_metrics(tmp_path, built_fmus):
     (["--set", "Controller.lambda=abc"], "is not a number"),
     (["--set", "Controller.lambda=0.33", "--stop-time", "1"], "FMU Controller failed at t = 0 s"),
 ])
-def test_cli_run_reports_bad_input(argv, message, built_fmus):
-    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", *argv],
+def test_cli_run_reports_bad_input(argv, message, fmu_dir):
+    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--fmus", str(fmu_dir), *argv],
                           capture_output=True, text=True)
     assert done.returncode == 2 and message in done.stderr

@@ -1,8 +1,8 @@
 """The FMUs on their own: valid model descriptions, standalone runs in fmpy, isolation of
 builds, bad input, independent instances and FMU state."""
 
+import importlib.util
 import math
-import shutil
 import sys
 import zipfile
 from pathlib import Path
@@ -16,11 +16,13 @@ from fmpy.validation import validate_fmu
 from seacosim.controllers.fourier_homing.model import fourier_law
 from seacosim.conventions import FAILED_STARBOARD
 from seacosim.fmus.medusa_plant.model import MedusaParams, step
-from seacosim.fmu_build import COMPONENTS, ROOT, build_fmu
+from seacosim import fmu_build
+from seacosim.components import COMPONENTS
+from seacosim.fmu_build import build_fmu
 
 from fmu_helpers import instance
 
-sys.path.insert(0, str(ROOT / "examples"))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "examples"))
 import standalone_fmus  # noqa: E402
 
 
@@ -75,14 +77,18 @@ def test_controllers_alone_replay_recorded_plant_outputs(tmp_path, fmus, monkeyp
         assert row[columns.index("a_starboard")] == 0.0
 
 
-def test_two_builds_do_not_shadow_each_other(tmp_path, fmus):
+def test_two_builds_do_not_shadow_each_other(tmp_path, fmus, monkeypatch):
     """A second build from changed sources (K doubled) loads beside the first in one process."""
-    tree = tmp_path / "tree"
-    for package in ("seacosim", "fmus", "controllers"):
-        shutil.copytree(ROOT / package, tree / package, ignore=shutil.ignore_patterns("__pycache__"))
-    model = tree / "fmus/medusa_plant/model.py"
-    model.write_text(model.read_text().replace("K: float = 3.6e-3", "K: float = 7.2e-3"))
-    other = build_fmu("MedusaPlant", tmp_path / "other", root=tree)
+    bundle = fmu_build.bundle_files
+
+    def changed(name):
+        files = bundle(name)
+        model = "fmus/medusa_plant/model.py"
+        files[model] = files[model].replace(b"K: float = 3.6e-3", b"K: float = 7.2e-3")
+        return files
+
+    monkeypatch.setattr(fmu_build, "bundle_files", changed)
+    other = build_fmu("MedusaPlant", tmp_path / "other")
     names = [zipfile.ZipFile(f).read("resources/slavemodule.txt").decode() for f in (fmus["MedusaPlant"], other)]
     assert names[0] != names[1]
     a = instance(fmus["MedusaPlant"], "a", {"x0": 0.0, "y0": 0.0, "psi0": 0.0})
@@ -191,6 +197,6 @@ def test_fmu_state_restore_gives_a_bit_identical_replay(name, fmus):
 
 @pytest.mark.parametrize("name", list(COMPONENTS))
 def test_component_readme_lists_every_port(name, fmus):
-    text = (ROOT / COMPONENTS[name]).with_name("README.md").read_text()
+    text = (Path(importlib.util.find_spec(f"seacosim.{COMPONENTS[name].module}").origin)).with_name("README.md").read_text()
     for variable in read_model_description(str(fmus[name])).modelVariables:
         assert f"| `{variable.name}` |" in text, f"{name} README lacks {variable.name}"

@@ -5,7 +5,7 @@ import numpy as np
 from seacosim.controllers.mpc_homing.model import MpcSettings, _window_cost, plan, shifted
 from seacosim.fmus.medusa_plant.model import MedusaParams
 from seacosim.fmus.thruster_power.model import PowerParams
-from seacosim.orchestration.cosim import SYSTEMS
+from seacosim.orchestration.shipped import SYSTEMS
 from seacosim.orchestration.master import run
 from seacosim.orchestration.system import load_system
 
@@ -31,8 +31,8 @@ def test_warm_start_is_the_plan_moved_on():
     assert np.array_equal(shifted(previous, settings), np.concatenate([np.arange(10.0, 60.0), np.full(10, 59.0)]))
 
 
-def test_mpc_fmu_replans_every_10_s_and_holds_1_s_samples(built_fmus):
-    columns, rows = run(load_system(SYSTEMS["medusa_mpc"]), stop_time=60.0)
+def test_mpc_fmu_replans_every_10_s_and_holds_1_s_samples(fmu_dir):
+    columns, rows = run(load_system(SYSTEMS["medusa_mpc"], fmu_dir), stop_time=60.0)
     data = np.array(rows)
     t, a = data[:, 0], data[:, columns.index("Controller.a_port")]
     assert np.all(data[:, columns.index("Controller.a_starboard")] == 0.0)

@@ -54,14 +54,15 @@ def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
         optimise(settings._replace(lam=0.6), checkpoint=checkpoint, progress=lambda _: None)
 
 
-def test_fourier_fmu_reads_a_written_coefficient_table(tmp_path, built_fmus):
-    from seacosim.orchestration.cosim import run_system
+def test_fourier_fmu_reads_a_written_coefficient_table(tmp_path, fmu_dir):
+    from seacosim.orchestration.homing.results import run_homing_system
 
     theta = theta_for_lambda(0.5) * np.linspace(0.97, 1.03, 11)
     table = tmp_path / "theta.csv"
     write_table(table, {0.42: theta}, comment="test")
     assert load_table(table)[0.42] == pytest.approx(theta, rel=1e-6)
-    cosim = run_system("medusa_fourier", [f"Controller.coefficients_file={table}", "Controller.lambda=0.42"])
+    cosim = run_homing_system("medusa_fourier", [f"Controller.coefficients_file={table}", "Controller.lambda=0.42"],
+                              fmu_dir=fmu_dir)
     batch = simulate_batch("fourier", CHI0_WORST, load_table(table)[0.42])[0]
     assert cosim["J_ISE"] == pytest.approx(batch[0], rel=1e-9) and cosim["J_E"] == pytest.approx(batch[1], rel=1e-9)
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from seacosim import reference
+from seacosim import reference_results as reference
 
 from fmu_helpers import instance
 

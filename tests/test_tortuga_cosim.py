@@ -8,15 +8,15 @@ import pytest
 from fmpy.fmi1 import FMICallException
 
 from seacosim.fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed
-from seacosim.orchestration.cosim import SYSTEMS
+from seacosim.orchestration.shipped import SYSTEMS
 from seacosim.orchestration.master import run
 from seacosim.orchestration.system import apply_overrides, load_system
 
 from fmu_helpers import instance
 
 
-def drive(system_name, sets, stop_time):
-    system = load_system(SYSTEMS[system_name])
+def drive(system_name, sets, stop_time, fmu_dir):
+    system = load_system(SYSTEMS[system_name], fmu_dir)
     apply_overrides(system, sets)
     columns, rows = run(system, stop_time=stop_time)
     return columns, np.array(rows)
@@ -29,11 +29,11 @@ def steady_speed(columns, data, beta):
 
 @pytest.mark.parametrize("beta_deg", [0.0, 50.0])
 @pytest.mark.parametrize("rho_min", [0.2, 1.0])
-def test_steering_gain_in_cosimulation_is_what_the_allocation_predicts(beta_deg, rho_min, built_fmus):
+def test_steering_gain_in_cosimulation_is_what_the_allocation_predicts(beta_deg, rho_min, fmu_dir):
     beta = math.radians(beta_deg)
     sets = [f"Controller.beta_d={beta}"]
-    vectored = steady_speed(*drive("tortuga_vectored", sets, 20.0), beta)
-    columns, data = drive("tortuga_steered", sets + [f"Steering.rho_min={rho_min}"], 20.0)
+    vectored = steady_speed(*drive("tortuga_vectored", sets, 20.0, fmu_dir), beta)
+    columns, data = drive("tortuga_steered", sets + [f"Steering.rho_min={rho_min}"], 20.0, fmu_dir)
     steered = steady_speed(columns, data, beta)
     alpha = data[-1, [columns.index(f"Steering.alpha_{i}") for i in range(1, 5)]]
     p = TortugaParams()
@@ -45,10 +45,10 @@ def test_steering_gain_in_cosimulation_is_what_the_allocation_predicts(beta_deg,
     assert measured > 0.0
 
 
-def test_beta_d_step_is_followed_without_chattering(built_fmus):
+def test_beta_d_step_is_followed_without_chattering(fmu_dir):
     beta1 = math.radians(50.0)
     sets = [f"Controller.beta_d_after={beta1}", "Controller.step_time=10", "Steering.rho_min=0.6"]
-    columns, data = drive("tortuga_steered", sets, 40.0)
+    columns, data = drive("tortuga_steered", sets, 40.0, fmu_dir)
     t = data[:, 0]
     alpha = data[:, [columns.index(f"Steering.alpha_{i}") for i in range(1, 5)]]
     steps = np.diff(alpha, axis=0)
@@ -66,8 +66,8 @@ def test_beta_d_step_is_followed_without_chattering(built_fmus):
     assert np.all(np.abs(course[after] - beta1) < math.radians(1.0))
 
 
-def test_bad_steering_input_is_refused_or_falls_back(built_fmus):
-    steering = instance(built_fmus["TortugaSteering"], "steering_bad")
+def test_bad_steering_input_is_refused_or_falls_back(fmus):
+    steering = instance(fmus["TortugaSteering"], "steering_bad")
     steering.set(["beta_d"], [math.nan])
     with pytest.raises(FMICallException):
         steering.fmu.doStep(0.0, 0.05)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from seacosim.controllers.tortuga_steering import lut
+from seacosim.controllers.tortuga_steering import lut, lut_search
 from seacosim.controllers.tortuga_steering.online import TOLERANCES, evaluate, solve, within_tolerances
 from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible
 
@@ -12,7 +12,7 @@ TABLE_1_BETA_0 = {0.2: 38.6, 0.4: 31.1, 0.6: 21.2, 0.8: 9.9, 1.0: 0.0}
 
 def test_lut_reproduces_table_1_at_beta_0_without_interaction():
     p = TortugaParams(max_at=0.0, max_at_hull=0.0)
-    found = lut.best_configurations(0.0, p=p)
+    found = lut_search.best_configurations(0.0, p=p)
     for rho_min, expected in TABLE_1_BETA_0.items():
         alpha, v_g = found[rho_min]
         gain = 100 * (np.sum(np.cos(alpha)) / (4 * np.cos(np.pi / 4)) - 1)  # MODEL-NOTES, paper 2, item 1
@@ -26,7 +26,7 @@ def test_brute_force_kernel_equals_plain_numpy_evaluation():
     grid = beta + np.deg2rad(np.arange(-60.0, 60.0 + step / 2, step))
     mesh = np.stack(np.meshgrid(grid, grid, grid, grid, indexing="ij"), axis=-1).reshape(-1, 4)
     v_g, ok = feasible(mesh, beta, 0.0, p)
-    found = lut.best_configurations(beta, [0.0], step, p)[0.0]
+    found = lut_search.best_configurations(beta, [0.0], step, p)[0.0]
     assert found is not None and found[1] == pytest.approx(np.max(v_g[ok]), rel=1e-12)
 
 
@@ -34,7 +34,7 @@ def test_shipped_lut_row_is_what_the_search_finds():
     table = lut.load()
     beta_deg = 50.0
     k = list(table["beta_deg"]).index(beta_deg)
-    found = lut.best_configurations(np.deg2rad(beta_deg), table["rho_min"], float(table["step_deg"]))
+    found = lut_search.best_configurations(np.deg2rad(beta_deg), table["rho_min"], float(table["step_deg"]))
     for r, rho in enumerate(table["rho_min"]):
         assert found[float(rho)][0] == pytest.approx(table["alpha"][k, r], abs=1e-12)
 
