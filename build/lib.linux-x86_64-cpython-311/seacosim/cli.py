@@ -1,0 +1,302 @@
+"""The `seacosim` command line."""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .controllers.fourier_homing.coefficients import TABLE_B8
+from .conventions import FAILED_PORT, FAILED_STARBOARD
+from .fmus.medusa_plant.model import MedusaParams
+from .orchestration.homing.closed_loop import HomingSetup
+
+FAILED = {"starboard": FAILED_STARBOARD, "port": FAILED_PORT}
+DEFAULT_FMUS = "build/fmus"
+FMUS_HELP = "folder of built FMUs, for component sources not found beside the system (default build/fmus)"
+
+
+def setup_from_args(args):
+    """HomingSetup from --dt/--tf/... ; ValueError naming the bad option."""
+    if not args.dt > 0:
+        raise ValueError(f"dT (--dt) must be > 0, got {args.dt}")
+    n_steps = round(args.tf / args.dt)
+    if n_steps < 1 or abs(n_steps * args.dt - args.tf) > 1e-9 * max(1.0, args.tf):
+        raise ValueError(f"T_f (--tf {args.tf}) must be a positive multiple of dT (--dt {args.dt})")
+    return HomingSetup(
+        dT=args.dt,
+        n_steps=n_steps,
+        substeps=args.substeps,
+        failed_thruster=FAILED[args.failed],
+        fault_time=args.fault_time,
+        current_x=args.current_x,
+        current_y=args.current_y,
+        R_f=args.R_f,
+    )
+
+
+def cmd_simulate(args):
+    from .orchestration.homing.batch import simulate_batch
+    from .orchestration.homing.runs import law_coefficients, parse_initial_condition, simulate_one, summary
+
+    setup = setup_from_args(args)
+    plant = MedusaParams(a_min=args.a_min, a_max=args.a_max)
+    ic = parse_initial_condition(args.ic)
+    coeffs = law_coefficients(args.law, args.lam)
+    if args.engine == "batch":
+        costs = simulate_batch(args.law, ic, coeffs, setup, plant)[0]
+    else:
+        costs, _ = simulate_one(args.law, ic, coeffs, setup, plant, record=False)
+    result = summary(costs, setup, args.lam)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"law {args.law}" + (f", lambda {args.lam:g}" if args.lam is not None else "") + f", chi0 {ic}")
+        for key in ("J_ISE", "J_E", "J_Tot"):
+            if result[key] is not None:
+                print(f"  {key:6s} {result[key]:.6g}")
+        for key, what in (("t_first", "first entry"), ("t_stay", "entry to stay")):
+            value = "never" if result[key] is None else f"{result[key]:.1f} s"
+            print(f"  {key:6s} {value} ({what}, R_f = {setup.R_f:g} m)")
+    return 0
+
+
+def cmd_demo(args):
+    from .orchestration.homing.demo import run_demo
+
+    run_demo(args.output)
+    return 0
+
+
+def cmd_lut(args):
+    import numpy as np
+
+    from .controllers.tortuga_steering import lut
+    from .fmus.tortuga_allocation.model import TortugaParams
+
+    if not 0 < args.step_deg <= 10:
+        raise ValueError(f"--step-deg must lie in (0, 10], got {args.step_deg}")
+    from .controllers.tortuga_steering.lut_search import generate  # compiles with numba
+
+    table = generate(args.step_deg, TortugaParams())
+    lut.save(args.output, table)
+    gains = Path(args.output).with_suffix(".gains.csv")
+    lut.write_gain_table(gains, table)
+    columns, rows = lut.gain_table(table)
+    print(" ".join(f"{c:>12s}" for c in columns))
+    for row in rows:
+        print(" ".join(f"{v:12.1f}" for v in row))
+    print(f"mean gain {np.nanmean(table['gain']) * 100:.1f} %; wrote {args.output} and {gains}")
+    return 0
+
+
+def cmd_optimise(args):
+    import numpy as np
+
+    from .controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
+    from .orchestration.executor import executor
+    from .orchestration.homing.design import GASettings, optimise
+
+    settings = GASettings(lam=args.lam, population=args.population, generations=args.generations,
+                          tolerance=args.tolerance, n_ics=args.ics)
+    if not 0.0 < args.lam < 1.0:
+        raise ValueError(f"--lambda must lie in (0, 1), got {args.lam}")
+    seed = None
+    if args.seed_theta == "b8":
+        seed = theta_for_lambda(args.lam)
+    elif args.seed_theta:
+        seed = np.array([float(v) for v in args.seed_theta.split(",")])
+        if seed.shape != (11,):
+            raise ValueError(f"--seed-theta takes 11 numbers b0,b1,c1,...,b5,c5 (or b8), got {seed.size}")
+    checkpoint = args.checkpoint or f"optimise_lambda_{args.lam:.2f}.ckpt"
+    if args.scheduler:
+        with executor(args.scheduler) as pool:
+            result = optimise(settings, seed, checkpoint, map_fn=pool.map)
+    else:  # the batch engine's threads already use every core
+        result = optimise(settings, seed, checkpoint)
+    rows = load_table(args.output) if Path(args.output).is_file() else {}
+    rows[round(args.lam, 6)] = result.theta
+    write_table(args.output, rows, comment=f"Fourier homing coefficients optimised by `seacosim optimise` (GA, "
+                f"population {settings.population}, {result.generations} generations, {settings.n_ics} initial conditions)")
+    print(f"J_max {result.J_max:.6g}" + (f" (seed {result.seed_J_max:.6g})" if seed is not None else "")
+          + f" after {result.generations} generations; wrote lambda {args.lam:.2f} to {args.output}")
+    return 0
+
+
+def cmd_sweep(args):
+    from .orchestration.executor import executor, sweep
+    from .orchestration.homing.sweep import lambda_sweep, write_sweep
+
+    with executor(args.scheduler) as pool:
+        rows = lambda_sweep(args.table, lambda fn, points: sweep(fn, points, pool))
+    folder = write_sweep(rows, args.output, args.table)
+    print(f"{'lambda':>6s} {'J_ISE std':>10s} {'J_E std':>8s} {'J_Tot std':>10s} {'IF_ISE':>7s} {'IF_E':>6s} {'IF_Tot':>7s}")
+    for r in rows:
+        print(f"{r['lambda']:6.2f} {r['J_ISE_std']:10.3f} {r['J_E_std']:8.3f} {r['J_Tot_std']:10.3f} "
+              f"{r['IF_ISE']:7.2f} {r['IF_E']:6.2f} {r['IF_Tot']:7.2f}")
+    print(f"wrote {folder}/lambda_sweep.csv, pareto_front.png, improvement_factors.png, control_action.png")
+    return 0
+
+
+def cmd_compare_mpc(args):
+    import csv
+
+    from .orchestration.homing.results import run_homing_system
+
+    rows = []
+    for lam in (float(v) for v in args.lambdas.split(",")):
+        for law, system in (("MPC", "medusa_mpc"), ("Fourier (Table B.8)", "medusa_fourier")):
+            metrics = run_homing_system(system, [f"Controller.lambda={lam}"], stop_time=args.stop_time,
+                                        fmu_dir=args.fmus)
+            minutes = None if metrics["t_stay"] is None else metrics["t_stay"] / 60.0
+            rows.append({"lambda": lam, "law": law, "time_min": minutes, "J_ISE": metrics["J_ISE"], "J_E": metrics["J_E"]})
+            print(f"lambda {lam:.2f} {law:20s} time to stay inside R_f = 5 m: "
+                  f"{'never' if minutes is None else f'{minutes:.2f} min'}, J_ISE {metrics['J_ISE']:.4g} m^2 s, "
+                  f"J_E {metrics['J_E']:.4g} J", flush=True)
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)
+    with open(args.output, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"wrote {args.output}")
+    return 0
+
+
+def cmd_build(args):
+    from .fmu_build import main as build_main
+
+    build_main([*args.names, "--output", args.output, "--systems", args.systems])
+    return 0
+
+
+def cmd_validate(args):
+    from fmpy.validation import validate_fmu
+
+    from .orchestration.master import resolution_order
+    from .orchestration.shipped import SYSTEMS, resolve_system
+    from .orchestration.system import SystemFileError, open_system
+
+    targets = args.paths or [*sorted(Path(args.fmus).glob("*.fmu")), *SYSTEMS]
+    failures = 0
+    for target in targets:
+        path = Path(target)
+        if path.suffix == ".fmu":
+            problems = validate_fmu(str(path)) if path.is_file() else [f"file not found: {path}"]
+        else:
+            try:
+                with open_system(resolve_system(target), args.fmus) as system:
+                    resolution_order(system)
+                problems = []
+                for warning in system.warnings:
+                    print(f"{target}: warning: {warning}")
+            except SystemFileError as error:
+                problems = [str(error)]
+        failures += bool(problems)
+        print(f"{target}: " + ("OK" if not problems else "\n  ".join(["problems:", *problems])))
+    return 1 if failures else 0
+
+
+def cmd_run(args):
+    from .orchestration.homing.results import run_homing_system
+
+    result = run_homing_system(args.system, args.set, args.plot, args.R_f, algorithm=args.algorithm,
+                               stop_time=args.stop_time, output=args.output, step_size=args.step_size,
+                               fmu_dir=args.fmus)
+    print(json.dumps(result) if args.json else "\n".join(f"  {k:8s} {v}" for k, v in result.items()))
+    return 0
+
+
+def build_parser():
+    parser = argparse.ArgumentParser(prog="seacosim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="one MEDUSA homing run from an initial condition")
+    sim.add_argument("--law", choices=("fourier", "switching"), required=True)
+    sim.add_argument("--lambda", dest="lam", type=float, help="weighting factor: Table B.8 row (fourier); J_Tot weight")
+    sim.add_argument("--ic", default="70.26,70.26,5.14", help="x,y,psi[,u,v,r] in m, rad, m/s, rad/s (default chi0w)")
+    sim.add_argument("--tf", type=float, default=1600.0, help="final time T_f in s (default 1600)")
+    sim.add_argument("--dt", type=float, default=0.1, help="sampling period dT in s (default 0.1)")
+    sim.add_argument("--substeps", type=int, default=1, help="Euler sub-steps of the plant per dT")
+    sim.add_argument("--current-x", type=float, default=0.0, help="constant current along x in m/s")
+    sim.add_argument("--current-y", type=float, default=0.0, help="constant current along y in m/s")
+    sim.add_argument("--failed", choices=sorted(FAILED), default="starboard", help="failed stern thruster")
+    sim.add_argument("--fault-time", type=float, default=0.0, help="time the thruster fails in s")
+    sim.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
+    sim.add_argument("--a-min", type=float, default=-60.0, help="lower command bound in percent")
+    sim.add_argument("--a-max", type=float, default=60.0, help="upper command bound in percent")
+    sim.add_argument("--engine", choices=("reference", "batch"), default="reference",
+                     help="plain-Python reference path (fast to start) or the numba batch engine")
+    sim.add_argument("--json", action="store_true", help="print one JSON object")
+    sim.set_defaults(func=cmd_simulate)
+
+    demo = sub.add_parser("demo", help="the main job: build the FMUs, co-simulate homing from chi0w, metrics and plots")
+    demo.add_argument("--output", default="results", help="folder for the results (default results/)")
+    demo.set_defaults(func=cmd_demo)
+
+    lut_cmd = sub.add_parser("lut", help="Tortuga: brute-force steering LUT and its gain table")
+    lut_cmd.add_argument("--step-deg", type=float, default=1.0, help="grid step of alpha_i in deg (default 1)")
+    lut_cmd.add_argument("--output", default="tortuga_lut.npz", help="LUT file (.npz; default in the working directory)")
+    lut_cmd.set_defaults(func=cmd_lut)
+
+    opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law for one lambda (paper 1, eq. 22)")
+    opt.add_argument("--lambda", dest="lam", type=float, required=True, help="weighting factor lambda in (0, 1)")
+    opt.add_argument("--generations", type=int, default=1000, help="at most this many generations (default 1000)")
+    opt.add_argument("--population", type=int, default=200, help="population size (default 200)")
+    opt.add_argument("--tolerance", type=float, default=1e-4, help="stop when the best J_max improves less (relative)")
+    opt.add_argument("--ics", type=int, default=100, help="Monte-Carlo initial conditions (default 100)")
+    opt.add_argument("--seed-theta", help="11 numbers b0,b1,c1,...,c5, or b8 for Table B.8's row for lambda")
+    opt.add_argument("--checkpoint", help="checkpoint file, written each generation and resumed from")
+    opt.add_argument("--output", default="coefficients.csv", help="coefficient table (Table B.8 format) to write")
+    opt.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: this machine)")
+    opt.set_defaults(func=cmd_optimise)
+
+    sw = sub.add_parser("sweep", help="lambda sweep of a coefficient table from chi0w: Table 3, Figs. 5a, 5b, 6")
+    sw.add_argument("--table", default=str(TABLE_B8), help="coefficient table (default Table B.8)")
+    sw.add_argument("--output", default="results/sweep", help="folder for the table and plots")
+    sw.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: local processes)")
+    sw.set_defaults(func=cmd_sweep)
+
+    cmp_ = sub.add_parser("compare-mpc", help="MPC against the Fourier law from chi0w, like paper 1's Table 4")
+    cmp_.add_argument("--lambdas", default="0.05,0.5,0.95", help="comma-separated weighting factors")
+    cmp_.add_argument("--stop-time", type=float, default=1600.0, help="T_f in s (default 1600)")
+    cmp_.add_argument("--output", default="results/table4.csv", help="CSV of the comparison")
+    cmp_.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    cmp_.set_defaults(func=cmd_compare_mpc)
+
+    build = sub.add_parser("build", help="build the FMUs into build/fmus/")
+    build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")
+    build.add_argument("--output", default=str(DEFAULT_FMUS), help="folder for the .fmu files (default build/fmus)")
+    build.add_argument("--systems", default="build/systems", help="folder for the packed .ssp systems")
+    build.set_defaults(func=cmd_build)
+
+    validate = sub.add_parser("validate", help="check FMUs (fmpy validate) and SSP systems before running them")
+    validate.add_argument("paths", nargs="*", help=".fmu files or systems (default: the built FMUs and shipped systems)")
+    validate.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    validate.set_defaults(func=cmd_validate)
+
+    run = sub.add_parser("run", help="co-simulate an SSP system (.ssp, or a folder with SystemStructure.ssd)")
+    run.add_argument("system", help="system file or folder, or the name of a shipped system")
+    run.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE",
+                     help="override a parameter (repeatable)")
+    run.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    run.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
+    run.add_argument("--step-size", type=float, help="communication step in s (default: the SSD's OSP annotation)")
+    run.add_argument("--output", help="result CSV (FMI cross-check format)")
+    run.add_argument("--plot", help="PNG of trajectory, command and distance to the recovery point")
+    run.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
+    run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+    run.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    run.set_defaults(func=cmd_run)
+    return parser
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ValueError, RuntimeError, OSError) as error:  # RunError is a RuntimeError
+        print(f"seacosim {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Homing controllers: each folder holds one control law (model.py) and its FMU."""

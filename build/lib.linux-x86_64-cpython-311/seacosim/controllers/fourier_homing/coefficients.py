@@ -1,0 +1,45 @@
+"""Coefficient tables of the Fourier homing law in Table B.8's format (one row per lambda)."""
+
+from pathlib import Path
+
+import numpy as np
+
+from .model import N_COEFFICIENTS
+
+TABLE_B8 = Path(__file__).with_name("table_b8.csv")
+COLUMNS = ("lambda", "b0", "b1", "c1", "b2", "c2", "b3", "c3", "b4", "c4", "b5", "c5")
+
+
+def load_table(path=TABLE_B8):
+    """{lambda: theta} from a CSV with the header of COLUMNS ('#' lines are comments)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"coefficient table not found: {path}")
+    rows = np.loadtxt(path, delimiter=",", comments="#", skiprows=_header_line(path) + 1, ndmin=2)
+    if rows.shape[1] != N_COEFFICIENTS + 1:
+        raise ValueError(f"coefficient table {path} must have {N_COEFFICIENTS + 1} columns {COLUMNS}")
+    return {round(float(row[0]), 6): row[1:].copy() for row in rows}
+
+
+def theta_for_lambda(lam, path=TABLE_B8):
+    """The theta row of the table for weighting factor lambda; ValueError if there is none."""
+    table = load_table(path)
+    key = round(float(lam), 6)
+    if key not in table:
+        known = ", ".join(f"{k:g}" for k in sorted(table))
+        raise ValueError(f"lambda {lam} has no row in {Path(path).name} (known: {known})")
+    return table[key]
+
+
+def write_table(path, rows, comment=""):
+    """Write {lambda: theta} in Table B.8's format."""
+    lines = [f"# {line}" for line in comment.splitlines()] + [",".join(COLUMNS)]
+    lines += [",".join([f"{lam:.2f}"] + [f"{v:.12g}" for v in theta]) for lam, theta in sorted(rows.items())]
+    Path(path).write_text("\n".join(lines) + "\n")
+
+
+def _header_line(path):
+    for i, line in enumerate(path.read_text().splitlines()):
+        if line.startswith("lambda"):
+            return i
+    raise ValueError(f"coefficient table {path} has no header line starting with 'lambda'")

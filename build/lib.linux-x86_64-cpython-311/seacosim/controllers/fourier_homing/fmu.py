@@ -1,0 +1,45 @@
+"""FourierHoming FMU: the Fourier-series homing law of model.py (eqs. 23-26) behind FMI ports."""
+
+import numpy as np
+
+from .coefficients import COLUMNS, TABLE_B8, theta_for_lambda
+from .model import fourier_law
+from ..homing_ports import HOMING_PORTS
+from ...fmi_slave import PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
+
+_ROW = dict(zip(COLUMNS[1:], theta_for_lambda(0.05)))
+COEFFICIENT_PORTS = tuple(
+    Port(name, PARAMETER, "%", f"Fourier coefficient {name} (eq. 25), used when coefficients = 1", _ROW[name])
+    for name in COLUMNS[1:]
+)
+
+
+class FourierHoming(Fmi2Slave):
+    description = "Fault-tolerant energy-aware Fourier-series homing law for MEDUSA (Cerrada et al. 2024, eqs. 23-26)"
+    ports = HOMING_PORTS + (
+        Port("lambda", PARAMETER, "1", "weighting factor lambda: picks the Table B.8 row (coefficients = 0)", 0.05,
+             min=0.0, max=1.0),
+        Port("coefficients", PARAMETER, "", "0: the row for lambda of the coefficient table, 1: the parameters b0 .. c5",
+             0, min=0, max=1, integer=True),
+        Port("coefficients_file", PARAMETER, "", "coefficient table in Table B.8's format (CSV; empty: Table B.8)",
+             "", text=True),
+    ) + COEFFICIENT_PORTS
+
+    def initialize(self):
+        if self.coefficients == 1:
+            self.theta = np.array([getattr(self, name) for name in COLUMNS[1:]])
+            return
+        try:
+            table = self.coefficients_file or self.resource(TABLE_B8)
+            self.theta = theta_for_lambda(getattr(self, "lambda"), table)  # "lambda" is a keyword
+        except ValueError as error:
+            self._refuse("lambda", str(error))
+
+    def output(self, name):
+        if not hasattr(self, "theta"):  # before initialisation: the start value
+            return 0.0
+        a_port, a_starboard = fourier_law(
+            self.x, self.y, self.psi, self.theta, self.x_r, self.y_r, self.a_min, self.a_max, self.failed_thruster
+        )
+        return float(a_port if name == "a_port" else a_starboard)

@@ -1,0 +1,53 @@
+"""MpcHoming FMU: the MPC baseline of model.py with the homing laws' ports (plus u, v, r)."""
+
+import math
+
+from ..homing_ports import HOMING_PORTS
+from .model import MpcSettings, plan, shifted
+from ...fmus.medusa_plant.model import MedusaParams
+from ...fmi_slave import INPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
+
+_S = MpcSettings()
+_STATE = ("x", "y", "psi", "u", "v", "r")
+
+
+class MpcHoming(Fmi2Slave):
+    description = "MPC homing baseline for MEDUSA (Cerrada et al. 2024, section 4.3): 60 s window, 1 s samples, 10 s applied"
+    ports = tuple(
+        port._replace(depends_on=_STATE) if port.depends_on else port for port in HOMING_PORTS
+    ) + (
+        Port("u", INPUT, "m/s", "surge speed"),
+        Port("v", INPUT, "m/s", "sway speed"),
+        Port("r", INPUT, "rad/s", "yaw rate"),
+        Port("lambda", PARAMETER, "1", "weighting factor of (1 - lambda) ISE + lambda E over the window", _S.lam,
+             min=0.0, max=1.0),
+        Port("window", PARAMETER, "s", "prediction window", _S.window, min=1.0),
+        Port("sample", PARAMETER, "s", "command sample time", _S.sample, min=0.1),
+        Port("applied", PARAMETER, "s", "part of the optimal sequence applied before the next solve", _S.applied,
+             min=0.1),
+    )
+    hidden_state = ("time", "plan_start", "commands")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.time, self.plan_start, self.commands = 0.0, None, None
+
+    def settings(self):
+        return MpcSettings(getattr(self, "lambda"), self.window, self.sample, self.applied, 0.1, self.x_r, self.y_r,
+                           self.failed_thruster)
+
+    def advance(self, t, h):
+        self.time = t + h
+
+    def output(self, name):
+        settings = self.settings()
+        due = self.plan_start is None or self.time >= self.plan_start + settings.applied - 1e-9
+        if due:
+            start = None if self.commands is None else shifted(self.commands, settings)
+            plant = MedusaParams(a_min=self.a_min, a_max=self.a_max)
+            self.commands = [float(a) for a in plan([getattr(self, s) for s in _STATE], settings, start, plant)]
+            self.plan_start = self.time
+        a = self.commands[min(len(self.commands) - 1, int(math.floor((self.time - self.plan_start) / settings.sample + 1e-9)))]
+        working = "a_port" if self.failed_thruster == 1 else "a_starboard"
+        return a if name == working else 0.0

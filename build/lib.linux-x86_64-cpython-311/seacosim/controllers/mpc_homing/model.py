@@ -1,0 +1,120 @@
+"""MPC baseline of paper 1 (section 4.3): a 60 s prediction window sampled every 1 s, cost
+(1 - lambda) ISE + lambda E over the window (eqs. 19-21 on the window), command bounds
+[a_min, a_max]; the first 10 s of the optimal sequence are applied, then the problem is solved
+again. The prediction is the project's own plant and power model (`fmus/medusa_plant/model.py`,
+`fmus/thruster_power/model.py`), compiled by numba as in the batch engine where numba is installed (plain numpy otherwise); the optimiser is
+scipy's L-BFGS-B with box bounds, its gradient by central differences computed in parallel.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.optimize import minimize
+
+from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
+from ...fmus.medusa_plant.model import MedusaParams, step
+from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
+from ...jit import numba_enabled
+
+
+class MpcSettings(NamedTuple):
+    lam: float = 0.05
+    window: float = 60.0  # s, prediction window (paper: 60 s)
+    sample: float = 1.0  # s, one command per sample (paper: 1 s)
+    applied: float = 10.0  # s, how much of the optimal sequence is applied (paper: 10 s)
+    dT: float = 0.1  # s, integration step of the prediction (the plant's)
+    x_r: float = 0.0
+    y_r: float = 0.0
+    failed_thruster: int = FAILED_STARBOARD
+
+
+def _window_cost(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power):
+    """(1 - lambda) ISE + lambda E of the working thruster driven by `commands` over the window.
+
+    commands[k] is the command of sample k: a number, or a row of m commands for m sequences at
+    once (numpy, no numba), which gives m costs."""
+    angles = blade_angle_terms(power)
+    alive_p = 1.0 * (failed != FAILED_PORT)
+    alive_s = 1.0 * (failed != FAILED_STARBOARD)
+    ise = 0.0
+    energy = 0.0
+    s = (state[0], state[1], state[2], state[3], state[4], state[5])
+    for k in range(commands.shape[0]):
+        a = saturate(commands[k], plant.a_min, plant.a_max)
+        a_p = a * alive_p
+        a_s = a * alive_s
+        for _ in range(steps_per_sample):
+            dx = s[0] - x_r
+            dy = s[1] - y_r
+            ise += (dx * dx + dy * dy) * dT
+            energy += vehicle_power(a_p, a_s, s[3], s[5], alive_p, alive_s, power, angles) * dT
+            s = step(s, a_p, a_s, 0.0, dT, 1, failed, 0.0, 0.0, 0.0, plant)
+    return (1.0 - lam) * ise + lam * energy
+
+
+def _numpy_gradient(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power, h):
+    """Central differences, the 2 n perturbed sequences stepped side by side by numpy."""
+    n = commands.shape[0]
+    sequences = commands[:, None] + h * np.hstack([np.eye(n), -np.eye(n)])
+    costs = _window_cost(state, sequences, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)
+    return (costs[:n] - costs[n:]) / (2 * h)
+
+
+def _compiled():
+    """(cost, gradient): compiled by numba where it is installed (0.25 s a plan), else numpy."""
+    try:
+        numba = numba_enabled()
+    except ImportError:  # an FMU host without numba
+        return _window_cost, _numpy_gradient
+    cost = numba.njit(cache=False, error_model="numpy")(_window_cost)
+
+    @numba.njit(parallel=True, cache=False, error_model="numpy")
+    def gradient(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power, h):
+        grad = np.empty(commands.shape[0])
+        for k in numba.prange(commands.shape[0]):
+            up = commands.copy()
+            down = commands.copy()
+            up[k] += h
+            down[k] -= h
+            grad[k] = (cost(state, up, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)
+                       - cost(state, down, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)) / (2 * h)
+        return grad
+
+    return cost, gradient
+
+
+_COST, _GRADIENT = _compiled()
+
+
+def plan(state, settings, start=None, plant=MedusaParams(), power=PowerParams()):
+    """The optimal command sequence over the window from `state` (one command per sample)."""
+    n = int(round(settings.window / settings.sample))
+    per = int(round(settings.sample / settings.dT))
+    state = np.asarray(state, dtype=float)
+    # the problem is not convex: start from the warm start and from a constant command (not 0,
+    # which is a stationary point of F = K |a| a), keep the best
+    starts = [np.full(n, min(plant.a_max, level)) for level in (45.0,)]
+    if start is not None:
+        starts.append(np.asarray(start, dtype=float))
+    args = (per, settings.dT, settings.lam, settings.x_r, settings.y_r, int(settings.failed_thruster), plant, power)
+    best = None
+    for x0 in starts:
+        scale = max(1.0, _COST(state, x0, *args))  # well-conditioned for L-BFGS-B
+        result = minimize(
+            lambda a: _COST(state, a, *args) / scale,
+            x0,
+            jac=lambda a: _GRADIENT(state, a, *args, 1e-4) / scale,
+            method="L-BFGS-B",
+            bounds=[(plant.a_min, plant.a_max)] * n,
+            options={"maxiter": 200},
+        )
+        cost = _COST(state, result.x, *args)
+        if best is None or cost < best[0]:
+            best = (cost, result.x)
+    return np.clip(best[1], plant.a_min, plant.a_max)
+
+
+def shifted(previous, settings):
+    """A warm start for the next solve: the previous plan moved on by the applied part."""
+    k = int(round(settings.applied / settings.sample))
+    return np.concatenate([previous[k:], np.repeat(previous[-1:], k)])

@@ -1,0 +1,55 @@
+"""TortugaSteering FMU: steering angles for a direction beta_d, from the LUT (shipped as a
+resource) refined online by COBYLA, with a hysteresis so that alpha does not chatter."""
+
+import numpy as np
+from pythonfmu.enums import Fmi2Status
+
+from .lut import SHIPPED, load, lookup
+from .online import solve, within_tolerances
+from ...fmus.tortuga_allocation.model import TortugaParams, wrap
+from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
+
+
+class TortugaSteering(Fmi2Slave):
+    description = "Tortuga optimal thruster steering: LUT + NLopt COBYLA on problem (11), with hysteresis"
+    ports = (
+        Port("beta_d", INPUT, "rad", "desired direction of motion in the body frame"),
+        Port("rho_min", INPUT, "1", "minimal manoeuvrability ratio (eq. 10)", 1.0, min=1e-6, max=1.5),
+        *(Port(f"alpha_{i}", OUTPUT, "rad", f"steering angle of thruster T{i}", depends_on=("beta_d", "rho_min"))
+          for i in range(1, 5)),
+        Port("refine", PARAMETER, "", "1: refine the LUT start with COBYLA, 0: LUT only", 1, min=0, max=1, integer=True),
+        Port("hysteresis", PARAMETER, "rad", "beta_d change that triggers a new configuration", np.deg2rad(2.0),
+             min=0.0),
+    )
+    hidden_state = ("beta_used", "rho_used", "alpha")
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.beta_used, self.rho_used, self.alpha = None, None, [0.0] * 4
+
+    def initialize(self):
+        self.lut = load(self.resource(SHIPPED))
+
+    def output(self, name):
+        if not hasattr(self, "lut"):
+            return 0.0
+        moved = self.beta_used is None or abs(wrap(self.beta_d - self.beta_used)) > self.hysteresis
+        if moved or self.rho_min != self.rho_used:
+            self.reconfigure()
+        return float(self.alpha[int(name[-1]) - 1])
+
+    def reconfigure(self):
+        start = lookup(self.lut, self.beta_d, self.rho_min)
+        alpha = start
+        if self.refine:
+            result = solve(self.beta_d, self.rho_min, start, TortugaParams())
+            if result.feasible:
+                alpha = result.alpha
+            else:
+                self.log(f"no feasible configuration for beta_d = {self.beta_d:.4f} rad, rho_min = {self.rho_min}: "
+                         "the LUT value is kept", Fmi2Status.warning)
+        elif not within_tolerances(start, self.beta_d, self.rho_min, TortugaParams())[1]:
+            self.warn_once(("lut", round(self.beta_d, 3)), f"LUT start infeasible at beta_d = {self.beta_d:.4f} rad")
+        self.alpha = [float(a) for a in alpha]
+        self.beta_used, self.rho_used = self.beta_d, self.rho_min

@@ -1,0 +1,70 @@
+"""The Tortuga steering look-up table (paper 2, section 3.4): the shipped table, its file format,
+its gain table (like Table 1) and the lookup that starts the online optimiser. The brute force
+that generates it is `lut_search.py` (numba); this module needs numpy only, for the FMU.
+"""
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+SHIPPED = Path(__file__).with_name("tortuga_lut.npz")  # `seacosim lut` with the defaults writes such a table
+BETAS_DEG = np.arange(0.0, 90.1, 10.0)
+RHO_MINS = np.array([0.2, 0.4, 0.6, 0.8, 1.0])
+
+
+def save(path, lut):
+    np.savez(path, **lut)
+
+
+def write_gain_table(path, lut):
+    columns, rows = gain_table(lut)
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(columns)
+        writer.writerows([[f"{v:.4g}" for v in row] for row in rows])
+
+
+def load(path=SHIPPED):
+    with np.load(path) as data:
+        return {key: data[key] for key in data.files}
+
+
+def gain_table(lut):
+    """Rows like paper 2's Table 1: beta_d, rho_min, alpha_1..4 (deg), gain and realised gain (%)."""
+    rows = []
+    for k, beta in enumerate(lut["beta_deg"]):
+        for r, rho in enumerate(lut["rho_min"]):
+            alpha = np.rad2deg(lut["alpha"][k, r])
+            rows.append([beta, rho, *np.round(alpha, 1), 100 * lut["gain"][k, r], 100 * lut["realised_gain"][k, r]])
+    return ["beta_d_deg", "rho_min", "alpha_1_deg", "alpha_2_deg", "alpha_3_deg", "alpha_4_deg", "gain_pct",
+            "realised_gain_pct"], rows
+
+
+# the vehicle's mirror symmetries (positions of TortugaParams): about the x axis T1<->T2, T3<->T4,
+# alpha -> -alpha; about the y axis T1<->T4, T2<->T3, alpha -> pi - alpha
+_MIRROR_X = [1, 0, 3, 2]
+_MIRROR_Y = [3, 2, 1, 0]
+
+
+def lookup(lut, beta, rho_min):
+    """A start for the online optimiser at any beta_d (rad): the LUT's alpha for the smallest
+    tabulated rho_min >= rho_min (the largest there is above 1), linearly interpolated between the
+    bracketing beta_d rows, mapped from [0, 90] deg to the full circle by the mirror symmetries."""
+    b = np.rad2deg(float(np.arctan2(np.sin(beta), np.cos(beta))))  # (-180, 180]
+    flip_x, b = b < 0, abs(b)
+    flip_y, b = b > 90, (180.0 - b if b > 90 else b)
+    column = int(np.searchsorted(lut["rho_min"], rho_min - 1e-12))
+    column = min(column, len(lut["rho_min"]) - 1)
+    betas = lut["beta_deg"]
+    k = min(int(np.searchsorted(betas, b, side="right")) - 1, len(betas) - 2)
+    w = (b - betas[k]) / (betas[k + 1] - betas[k])
+    lo, hi = lut["alpha"][k, column], lut["alpha"][k + 1, column]
+    alpha = lo + w * np.arctan2(np.sin(hi - lo), np.cos(hi - lo))
+    if not np.all(np.isfinite(alpha)):
+        alpha = lo if np.all(np.isfinite(lo)) else hi
+    if flip_y:
+        alpha = np.pi - alpha[_MIRROR_Y]
+    if flip_x:
+        alpha = -alpha[_MIRROR_X]
+    return np.arctan2(np.sin(alpha), np.cos(alpha))

@@ -1,0 +1,46 @@
+"""TortugaVelocity FMU: speed and heading demand to tau (model.py), with a step of beta_d."""
+
+from .model import VelocityGains, control
+from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import CheckedSlave as Fmi2Slave
+
+_K = VelocityGains()
+_FEEDTHROUGH = ("psi", "u", "v", "r")
+
+
+class TortugaVelocity(Fmi2Slave):
+    description = "Tortuga velocity and heading controller: a speed along beta_d and a heading to tau"
+    ports = (
+        Port("psi", INPUT, "rad", "vehicle heading"),
+        Port("u", INPUT, "m/s", "surge speed"),
+        Port("v", INPUT, "m/s", "sway speed"),
+        Port("r", INPUT, "rad/s", "yaw rate"),
+        Port("tau_x", OUTPUT, "N", "demanded surge force", depends_on=_FEEDTHROUGH),
+        Port("tau_y", OUTPUT, "N", "demanded sway force", depends_on=_FEEDTHROUGH),
+        Port("tau_n", OUTPUT, "N.m", "demanded yaw moment", depends_on=_FEEDTHROUGH),
+        Port("beta_d_out", OUTPUT, "rad", "the direction demanded now (for the steering)"),
+        Port("speed_d", PARAMETER, "m/s", "demanded speed (above the attainable one: full thrust)", 3.0, min=0.0),
+        Port("beta_d", PARAMETER, "rad", "demanded direction of motion in the inertial frame before step_time"),
+        Port("beta_d_after", PARAMETER, "rad", "demanded direction from step_time on"),
+        Port("step_time", PARAMETER, "s", "time of the beta_d step", 1e9),
+        Port("psi_d", PARAMETER, "rad", "demanded heading"),
+        *(Port(name, PARAMETER, unit, f"gain {name}", getattr(_K, name), min=0.0) for name, unit in
+          (("K_u", "kg/s"), ("K_v", "kg/s"), ("K_psi", "N.m/rad"), ("K_r", "N.m.s/rad"), ("D_u", "kg/s"), ("D_v", "kg/s"))),
+    )
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.time = 0.0
+
+    hidden_state = ("time",)
+
+    def advance(self, t, h):
+        self.time = t + h
+
+    def output(self, name):
+        beta = self.beta_d if self.time < self.step_time else self.beta_d_after
+        if name == "beta_d_out":
+            return beta
+        gains = self.values_of(VelocityGains)
+        tau = control(self.speed_d, beta, self.psi_d, self.psi, self.u, self.v, self.r, gains)
+        return float(tau[("tau_x", "tau_y", "tau_n").index(name)])

@@ -1,0 +1,33 @@
+"""Velocity and heading controller of the Tortuga ROV: a speed demand along an inertial
+direction beta_d and a heading psi_d become the generalised force tau = [tau_x, tau_y, tau_n].
+
+Feed-forward of the linear damping plus proportional feedback on the body-frame velocity error;
+PD on heading. A demand above what the thrusters give is met at saturation by the allocation.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ...fmus.tortuga_allocation.model import wrap
+from ...jit import jitable
+
+
+class VelocityGains(NamedTuple):
+    K_u: float = 120.0  # N s/m
+    K_v: float = 120.0
+    K_psi: float = 40.0  # N m/rad
+    K_r: float = 10.0  # N m s/rad
+    D_u: float = 60.0  # N s/m, damping used as feed-forward
+    D_v: float = 60.0
+
+
+@jitable
+def control(speed_d, beta_d, psi_d, psi, u, v, r, k):
+    """tau from the demand (speed_d along beta_d in the inertial frame, heading psi_d)."""
+    u_d = speed_d * np.cos(beta_d - psi)
+    v_d = speed_d * np.sin(beta_d - psi)
+    tau_x = k.D_u * u_d + k.K_u * (u_d - u)
+    tau_y = k.D_v * v_d + k.K_v * (v_d - v)
+    tau_n = k.K_psi * wrap(psi_d - psi) - k.K_r * r
+    return tau_x, tau_y, tau_n

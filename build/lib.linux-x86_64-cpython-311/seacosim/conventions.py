@@ -1,0 +1,17 @@
+"""Conventions every component shares at the FMI boundary (DESIGN.md): failure codes and the
+command saturation of paper 1 (eqs. 17, 26)."""
+
+import numpy as np
+
+from .jit import jitable
+
+# failed_thruster codes
+FAILED_NONE = 0
+FAILED_STARBOARD = 1
+FAILED_PORT = 2
+
+
+@jitable
+def saturate(a, a_min, a_max):
+    """Clamp a command to [a_min, a_max] (eqs. 17 and 26)."""
+    return np.minimum(a_max, np.maximum(a_min, a))

@@ -1,0 +1,1 @@
+"""Plant-side components: each folder holds one model (model.py) and its FMU."""

@@ -1,0 +1,285 @@
+"""Tortuga ROV with four steerable horizontal thrusters (paper 2: Tortuga steering).
+
+Thrust allocation and the steering objective: configuration matrix T (eq. 3), Gaussian
+thruster-thruster and thruster-hull interaction (section 2.4), velocity gains G_x, G_y and
+V_g (eq. 6), the direction (eq. 7), torque (eq. 8) and manoeuvrability (eqs. 9-10)
+constraints, the Gramian objective G_m (eq. 12), and allocation f = T+ tau (eq. 13) with
+attenuation compensation and thrust saturation.
+
+Errata and gaps relied on (MODEL-NOTES, paper 2, item 3):
+- the moment row of T is D_i = x_i sin(alpha_i) - y_i cos(alpha_i) (the printed x sin + y cos
+  disagrees with the Gramian's D_i; only this one makes the closed form equal python-control's gram);
+- sigma = delta / sqrt(-2 ln 0.05), so that each Gaussian factor is 0.05 at delta (the printed
+  sqrt(delta^2 / (2 ln 0.05)) is the root of a negative number);
+- At_i = 1 - sum_j maxAt_ji G_ji (the printed sentence is garbled), minus the hull term;
+- rho is the physical ratio sum_i |At_i sin(alpha_i - beta_d)| / sum_i At_i cos(alpha_i - beta_d)
+  (with D_u = D_v; eq. 9 as printed fits neither table), see `manoeuvrability`;
+- G_m uses |sum_i At_i sin(alpha_i - beta_d)| in its transverse constraint.
+
+The paper gives no Tortuga data: every number in TortugaParams is an assumption (README).
+Angles in rad, forces in N, lengths in m. Functions take floats or numpy arrays (broadcast over
+configurations: the last axis of `alpha` is the thruster index).
+"""
+
+from functools import lru_cache
+from typing import NamedTuple
+
+import numpy as np
+
+from ...jit import jitable
+
+N_THRUSTERS = 4
+
+
+class TortugaParams(NamedTuple):
+    """Assumed Tortuga 500 data (the paper gives none; see the component README)."""
+
+    a: float = 0.25  # m, longitudinal offset of the thrusters from the centre
+    b: float = 0.20  # m, lateral offset; T1 (a, b), T2 (a, -b), T3 (-a, -b), T4 (-a, b)
+    f_max: float = 40.0  # N, maximal thrust of one thruster, forward and reverse alike
+    D_u: float = 60.0  # N s/m, linearised surge damping
+    D_v: float = 60.0  # N s/m, linearised sway damping
+    D_r: float = 8.0  # N m s/rad, linearised yaw damping
+    m_u: float = 40.0  # kg, surge mass with added mass
+    m_v: float = 50.0  # kg, sway mass with added mass
+    I_z: float = 2.5  # kg m^2, yaw inertia with added inertia (I_z + N_rdot)
+    max_at: float = 0.4  # maximal thrust attenuation of a thruster blown by another's jet
+    delta: float = np.deg2rad(20.0)  # rad, angular half-width of the tandem interaction
+    max_at_hull: float = 0.3  # maximal attenuation of a thruster whose jet hits the hull
+    delta_hull: float = np.deg2rad(30.0)  # rad, angular half-width of the hull interaction
+    gamma_d: float = 1e-3  # N m, torque bound of eq. 8 at full thrust
+    direction_tol: float = np.deg2rad(1.0)  # rad, tolerance on eq. 7 (a 1-degree grid needs 1 deg)
+
+
+@lru_cache(maxsize=64)
+def positions(p):
+    """Thruster coordinates (x_i, y_i) in the body frame; T1 and T3, T2 and T4 are diagonal pairs."""
+    return np.array([p.a, p.a, -p.a, -p.a]), np.array([p.b, -p.b, -p.b, p.b])
+
+
+@jitable
+def wrap(angle):
+    """Angle to (-pi, pi]."""
+    return angle - 2.0 * np.pi * np.floor((angle + np.pi) / (2.0 * np.pi))
+
+
+@jitable
+def gaussian(angle, delta):
+    """exp(-angle^2 / (2 sigma^2)) with sigma = delta / sqrt(-2 ln 0.05): 0.05 at |angle| = delta."""
+    sigma2 = delta * delta / (-2.0 * np.log(0.05))
+    return np.exp(-wrap(angle) ** 2 / (2.0 * sigma2))
+
+
+@lru_cache(maxsize=64)
+def tandem_angles(p):
+    """theta[i, j]: direction from T_i to T_j. T_j's jet blows T_i when both point along it."""
+    x, y = positions(p)
+    return np.arctan2(y[None, :] - y[:, None], x[None, :] - x[:, None])
+
+
+@lru_cache(maxsize=64)
+def hull_angles(p):
+    """phi_i: direction from T_i to the hull centre; T_i's jet (alpha_i + pi) hits the hull along it."""
+    x, y = positions(p)
+    return np.arctan2(-y, -x)
+
+
+def pair_attenuation(alpha_i, alpha_j, theta_ij, p):
+    """maxAt_ji G_ji: the attenuation of T_i by T_j's jet (section 2.4)."""
+    return p.max_at * gaussian(alpha_j - theta_ij, p.delta) * gaussian(alpha_i - theta_ij, p.delta)
+
+
+def hull_attenuation(alpha_i, phi_i, p):
+    """The attenuation of T_i by its own jet hitting the hull."""
+    return p.max_at_hull * gaussian(alpha_i + np.pi - phi_i, p.delta_hull)
+
+
+# the 12 ordered pairs (i, j), i != j (a thruster does not blow itself), and the matrix that sums
+# each thruster's pair terms
+_I, _J = np.nonzero(1 - np.eye(N_THRUSTERS, dtype=int))
+_SUM_OVER_J = (_I[:, None] == np.arange(N_THRUSTERS)[None, :]).astype(float)
+
+
+def attenuations(alpha, p):
+    """At_i = 1 - sum_j maxAt_ji G_ji - hull_i, for alpha[..., i]."""
+    alpha = np.asarray(alpha, dtype=float)
+    theta, phi = tandem_angles(p), hull_angles(p)
+    if alpha.size <= 256:
+        # a few configurations (the online optimiser): all 12 pairs in one call
+        pairs = pair_attenuation(alpha[..., _I], alpha[..., _J], theta[_I, _J], p)
+        return 1.0 - hull_attenuation(alpha, phi, p) - pairs @ _SUM_OVER_J
+    # a large grid: pair by pair, so that the temporaries stay small
+    at = [1.0 - hull_attenuation(alpha[..., i], phi[i], p) for i in range(N_THRUSTERS)]
+    for i, j in zip(_I, _J):
+        at[i] = at[i] - pair_attenuation(alpha[..., i], alpha[..., j], theta[i, j], p)
+    return np.stack(at, axis=-1)
+
+
+def configuration_matrix(alpha, p):
+    """T (eq. 3): tau = [f_x, f_y, gamma_z] = T f, moment row D_i = x_i S_i - y_i C_i (erratum)."""
+    x, y = positions(p)
+    c, s = np.cos(alpha), np.sin(alpha)
+    return np.stack([c, s, x * s - y * c], axis=-2)
+
+
+def velocity_gains(alpha, at, p):
+    """G_x = sum At_i cos(alpha_i) / D_u, G_y = sum At_i sin(alpha_i) / D_v (section 3.2.1)."""
+    return np.sum(at * np.cos(alpha), axis=-1) / p.D_u, np.sum(at * np.sin(alpha), axis=-1) / p.D_v
+
+
+def velocity_gain(G_x, G_y, beta):
+    """V_g, eq. 6."""
+    return G_x * np.cos(beta) + G_y * np.sin(beta)
+
+
+def direction_error(G_x, G_y, beta):
+    """arg(G_x, G_y) - beta_d, eq. 7, wrapped to (-pi, pi]."""
+    return wrap(np.arctan2(G_y, G_x) - beta)
+
+
+def torque(alpha, at, p):
+    """Gamma at full thrust f_max on every thruster (eq. 8): f_max sum At_i D_i."""
+    x, y = positions(p)
+    return p.f_max * np.sum(at * (x * np.sin(alpha) - y * np.cos(alpha)), axis=-1)
+
+
+def manoeuvrability(alpha, at, beta, p):
+    """rho: velocity gain across beta_d over the gain along it (eq. 9, the physical reading).
+
+    rho = (sum |At_i sin(alpha_i - beta)| / D_t) / (sum At_i cos(alpha_i - beta) / D_l), with
+    D_l, D_t the damping along and across beta_d; with D_u = D_v, rho = tan p for Table 1's
+    alpha = (p, -p, p, -p) at beta_d = 0.
+    """
+    c, s = np.cos(beta), np.sin(beta)
+    D_l = 1.0 / (c * c / p.D_u + s * s / p.D_v)
+    D_t = 1.0 / (s * s / p.D_u + c * c / p.D_v)
+    across = np.sum(np.abs(at * np.sin(alpha - beta)), axis=-1) / D_t
+    along = np.sum(at * np.cos(alpha - beta), axis=-1) / D_l
+    return across / along
+
+
+def feasible(alpha, beta, rho_min, p):
+    """(V_g, ok): the objective of problem (11) and whether its constraints hold."""
+    at = attenuations(alpha, p)
+    G_x, G_y = velocity_gains(alpha, at, p)
+    ok = (np.abs(direction_error(G_x, G_y, beta)) <= p.direction_tol) & (np.abs(torque(alpha, at, p)) <= p.gamma_d)
+    ok = ok & (manoeuvrability(alpha, at, beta, p) >= rho_min)
+    return velocity_gain(G_x, G_y, beta), ok
+
+
+def gramian_closed_form(alpha, at, p):
+    """W_c of paper 2, section 3.2.2, for A = -diag(D_u/m_u, D_v/m_v, D_r/I_z), B = M^-1 T diag(At)."""
+    T = configuration_matrix(alpha, p) * at[..., None, :]
+    D = np.array([p.D_u, p.D_v, p.D_r])
+    m = np.array([p.m_u, p.m_v, p.I_z])
+    weights = 1.0 / (D[:, None] * m[None, :] + D[None, :] * m[:, None])
+    return weights * (T @ np.swapaxes(T, -1, -2))
+
+
+def gramian_objective(alpha, beta, p):
+    """G_m = sqrt((G_11 cos beta)^2 + (G_22 sin beta)^2), eq. 12."""
+    W = gramian_closed_form(alpha, attenuations(alpha, p), p)
+    return np.hypot(W[..., 0, 0] * np.cos(beta), W[..., 1, 1] * np.sin(beta))
+
+
+def allocate(tau, alpha, p):
+    """f = T+ tau (eq. 13), compensated for attenuation and saturated.
+
+    Returns (commanded thrusts f_i, realised [F_x, F_y, N_z]). Each command is divided by its
+    At_i so that the attenuated thrust is what T+ asks for; if a command exceeds f_max, all are
+    scaled by the same factor, which keeps the direction of tau.
+    """
+    at = attenuations(np.asarray(alpha, dtype=float), p)
+    T = configuration_matrix(np.asarray(alpha, dtype=float), p)
+    f = (np.linalg.pinv(T) @ np.asarray(tau, dtype=float)) / at
+    peak = np.max(np.abs(f))
+    if peak > p.f_max:
+        f = f * (p.f_max / peak)
+    return f, T @ (at * f)
+
+
+def max_speed(alpha, beta, p):
+    """The largest steady speed exactly along beta_d with zero torque that thrusts |f_i| <= f_max
+    reach with the thrusters at alpha (linear damping: F_x = D_u u, F_y = D_v v). A linear
+    programme over (f, s); 0 if only s = 0 is feasible."""
+    from scipy.optimize import linprog
+
+    alpha = np.asarray(alpha, dtype=float)
+    T = configuration_matrix(alpha, p) * attenuations(alpha, p)
+    demand = np.array([p.D_u * np.cos(beta), p.D_v * np.sin(beta), 0.0])
+    A_eq = np.hstack([T, -demand[:, None]])
+    bounds = [(-p.f_max, p.f_max)] * N_THRUSTERS + [(0.0, None)]
+    result = linprog(c=[0.0] * N_THRUSTERS + [-1.0], A_eq=A_eq, b_eq=np.zeros(3), bounds=bounds, method="highs")
+    return float(result.x[-1]) if result.status == 0 else 0.0
+
+
+VECTORED = np.deg2rad([45.0, -45.0, 45.0, -45.0])  # the fixed 'vectored' layout of commercial ROVs
+
+
+def gain_over_vectored(alpha, beta, p):
+    """(gain, realised gain) of a steering configuration over the vectored layout at beta_d.
+
+    gain: f_max V_g(alpha), the speed along beta_d that all thrusters at full thrust give
+    (Table 1's measure), over the vectored layout's largest speed exactly along beta_d with zero
+    torque, minus 1. realised gain: the same ratio with the numerator also exactly along beta_d
+    with zero torque (what pinv allocation can realise), minus 1.
+    """
+    reference = max_speed(VECTORED, beta, p)
+    at = attenuations(np.asarray(alpha, dtype=float), p)
+    v_g = velocity_gain(*velocity_gains(np.asarray(alpha, dtype=float), at, p), beta)
+    return p.f_max * v_g / reference - 1.0, max_speed(alpha, beta, p) / reference - 1.0
+
+
+def attenuation_jacobian(alpha, p):
+    """dAt_i / dalpha_k for one configuration alpha (4,): the derivative of the Gaussians,
+    d/dphi exp(-phi^2 / (2 sigma^2)) = -exp(...) phi / sigma^2."""
+    alpha = np.asarray(alpha, dtype=float)
+    theta, phi = tandem_angles(p), hull_angles(p)
+    s2 = p.delta**2 / (-2.0 * np.log(0.05))
+    s2h = p.delta_hull**2 / (-2.0 * np.log(0.05))
+    J = np.zeros((N_THRUSTERS, N_THRUSTERS))
+    for i in range(N_THRUSTERS):
+        h = alpha[i] + np.pi - phi[i]
+        J[i, i] += hull_attenuation(alpha[i], phi[i], p) * wrap(h) / s2h
+        for j in range(N_THRUSTERS):
+            if i != j:
+                P = pair_attenuation(alpha[i], alpha[j], theta[i, j], p)
+                J[i, i] += P * wrap(alpha[i] - theta[i, j]) / s2
+                J[i, j] += P * wrap(alpha[j] - theta[i, j]) / s2
+    return J
+
+
+def problem_gradients(alpha, beta, p):
+    """Analytic gradients over alpha (4,) of V_g (eq. 6), the direction error (eq. 7), the
+    torque (eq. 8) and rho (eq. 9): four vectors of 4, for SLSQP."""
+    alpha = np.asarray(alpha, dtype=float)
+    x, y = positions(p)
+    at = attenuations(alpha, p)
+    J = attenuation_jacobian(alpha, p)
+    c, s = np.cos(alpha), np.sin(alpha)
+    G_x, G_y = velocity_gains(alpha, at, p)
+    dG_x = (J.T @ c - at * s) / p.D_u
+    dG_y = (J.T @ s + at * c) / p.D_v
+    dV_g = dG_x * np.cos(beta) + dG_y * np.sin(beta)
+    d_err = (G_x * dG_y - G_y * dG_x) / (G_x * G_x + G_y * G_y)
+    arm = x * s - y * c
+    d_torque = p.f_max * (J.T @ arm + at * (x * c + y * s))
+    cb, sb = np.cos(beta), np.sin(beta)
+    D_l = 1.0 / (cb * cb / p.D_u + sb * sb / p.D_v)
+    D_t = 1.0 / (sb * sb / p.D_u + cb * cb / p.D_v)
+    cross, along = at * np.sin(alpha - beta), at * np.cos(alpha - beta)
+    sign = np.sign(cross)
+    d_across = (J.T @ (sign * np.sin(alpha - beta)) + sign * at * np.cos(alpha - beta)) / D_t
+    d_along = (J.T @ np.cos(alpha - beta) - at * np.sin(alpha - beta)) / D_l
+    across_v, along_v = np.sum(np.abs(cross)) / D_t, np.sum(along) / D_l
+    d_rho = (d_across * along_v - across_v * d_along) / along_v**2
+    return dV_g, d_err, d_torque, d_rho
+
+
+def allocated_speed(alpha, beta, p):
+    """The steady speed along beta_d that pinv allocation (eq. 13) with saturation gives at full
+    thrust: tau along the damping-weighted direction of beta_d, scaled by `allocate` until a
+    thruster saturates; with linear damping u = F_x / D_u, v = F_y / D_v."""
+    demand = np.array([p.D_u * np.cos(beta), p.D_v * np.sin(beta), 0.0]) * 1e6  # far beyond f_max
+    _, realised = allocate(demand, alpha, p)
+    return float(realised[0] / p.D_u * np.cos(beta) + realised[1] / p.D_v * np.sin(beta))

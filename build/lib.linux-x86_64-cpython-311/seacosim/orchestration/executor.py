@@ -1,0 +1,37 @@
+"""One executor interface for sweeps and GA evaluations (concurrent.futures style).
+
+Local processes by default; with a scheduler address (tcp://host:port) the work goes to an
+existing Dask distributed cluster, through its concurrent.futures executor. FMU objects are not
+picklable: every task builds what it needs in its worker. Dask reschedules the tasks of a worker
+that dies, so a sweep loses no point when a worker is killed midway.
+"""
+
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
+
+
+@contextmanager
+def executor(scheduler=None, workers=None):
+    """A concurrent.futures executor: Dask's for `scheduler`, else a local process pool."""
+    if scheduler:
+        from dask.distributed import Client
+
+        with Client(scheduler) as client:
+            yield client.get_executor()
+    else:
+        with ProcessPoolExecutor(max_workers=workers) as pool:
+            yield pool
+
+
+def sweep(fn, points, pool, progress=None):
+    """{point: fn(point)} for every point, each exactly once, whatever order they finish in."""
+    futures = {pool.submit(fn, point): point for point in points}
+    results = {}
+    for future in as_completed(futures):
+        point = futures[future]
+        if point in results:
+            raise RuntimeError(f"sweep point {point!r} came back twice")
+        results[point] = future.result()
+        if progress:
+            progress(f"{len(results)}/{len(futures)} points")
+    return results

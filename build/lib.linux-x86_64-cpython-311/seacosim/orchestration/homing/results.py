@@ -1,0 +1,76 @@
+"""What a MEDUSA homing co-simulation's results say: costs, times to reach, figures."""
+
+from pathlib import Path
+
+import numpy as np
+
+from ..cosim import run_system
+from ..system import SystemFileError
+from .metrics import reach_times
+
+
+def run_homing_system(system_path, sets=(), plot=None, R_f=5.0, **run_options):
+    """Run a system (`cosim.run_system`) and evaluate it: the homing metrics of a MEDUSA system,
+    the final time of any other; with `plot`, the PNG of a MEDUSA run."""
+    system, columns, rows = run_system(system_path, sets, **run_options)
+    if plot:
+        if not any(c.model.modelName == "MedusaPlant" for c in system.components.values()):
+            raise SystemFileError(f"--plot needs a MedusaPlant component in {system.name}")
+        Path(plot).parent.mkdir(parents=True, exist_ok=True)
+        plot_run(columns, rows, system, plot, R_f)
+    return homing_metrics(columns, rows, system, R_f) or {"stop_time": rows[-1][0]}
+
+
+def homing_metrics(columns, rows, system, R_f=5.0):
+    """J_ISE (eq. 20), J_E (eq. 21) and the times to reach from a run's rows.
+
+    The plant is the component built from MedusaPlant.fmu, the power model the one from
+    ThrusterPower.fmu; the recovery point is the controller's x_r, y_r (0, 0 by default).
+    Returns None if the system has no MEDUSA plant.
+    """
+    names = {c.model.modelName: c.name for c in system.components.values()}
+    plant = names.get("MedusaPlant")
+    if plant is None or not rows:
+        return None
+    data = np.array(rows, dtype=float)
+    t = data[:, 0]
+    x_r, y_r = _recovery_point(system)
+    d2 = (data[:, columns.index(f"{plant}.x")] - x_r) ** 2 + (data[:, columns.index(f"{plant}.y")] - y_r) ** 2
+    h = t[1] - t[0] if len(t) > 1 else 0.0
+    result = {"J_ISE": float(np.sum(d2[:-1]) * h)}
+    power = names.get("ThrusterPower")
+    result["J_E"] = float(data[-1, columns.index(f"{power}.E")]) if power else None
+    inside = d2 < R_f * R_f
+    i_first = int(np.argmax(inside)) if inside.any() else -1
+    outside = np.flatnonzero(~inside)
+    i_stay = int(outside[-1]) + 1 if outside.size else 0
+    result["t_first"], result["t_stay"] = reach_times(i_first, i_stay, len(t) - 1, h)
+    result["R_f"] = R_f
+    return result
+
+
+def _recovery_point(system):
+    for component in system.components.values():
+        if "x_r" in {v.name for v in component.model.modelVariables}:
+            start = {v.name: v.start for v in component.model.modelVariables}
+            return (float(component.parameters.get("x_r", start["x_r"])), float(component.parameters.get("y_r", start["y_r"])))
+    return 0.0, 0.0
+
+
+def plot_run(columns, rows, system, path, R_f=5.0):
+    """Trajectory, thruster command and distance to the recovery point of a homing run."""
+    from .plots import plot_homing
+
+    names = {c.model.modelName: c.name for c in system.components.values()}
+    plant = names["MedusaPlant"]
+    data = np.array(rows, dtype=float)
+    controller = next(c.name for c in system.components.values() if c.name != plant and
+                      f"{c.name}.a_port" in columns)
+    run = {
+        "time": data[:, 0],
+        "x": data[:, columns.index(f"{plant}.x")],
+        "y": data[:, columns.index(f"{plant}.y")],
+        "a": data[:, columns.index(f"{controller}.a_port")] + data[:, columns.index(f"{controller}.a_starboard")],
+    }
+    x_r, y_r = _recovery_point(system)
+    plot_homing({system.name: run}, path, x_r, y_r, R_f)

@@ -1,0 +1,243 @@
+"""Fixed-step co-simulation master over fmpy's FMI 2.0 API.
+
+Gauss-Seidel (default): at each communication point t_i the inputs are resolved in dependency
+order, following the outputs' direct feedthrough declared in each modelDescription (an output
+that depends on an input of its own FMU at the same instant); then every FMU steps from t_i
+with inputs of t_i. This reproduces the papers' discrete-time equations (plant outputs ->
+controller -> power model, then all advance). An algebraic loop is refused.
+
+Jacobi: every FMU steps on the outputs read at t_i before any input of t_i is set, so an output
+with direct feedthrough reaches its consumer one step late. This is what libcosim's fixed-step
+algorithm and fmpy's simulate_ssp do.
+
+An FMU that reports an error stops the run; the rows up to that time are kept and RunError
+names the FMU, the time and the status.
+"""
+
+import csv
+import shutil
+
+from ctypes import byref
+
+from fmpy import extract
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
+
+from .system import SystemFileError
+
+GAUSS_SEIDEL, JACOBI = "gauss-seidel", "jacobi"
+STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
+
+
+class RunError(RuntimeError):
+    def __init__(self, component, time, status, log):
+        detail = "; ".join(log[-3:]) if log else "no message"
+        super().__init__(f"FMU {component} failed at t = {time:g} s with status {STATUS.get(status, status)}: {detail}")
+        self.component, self.time, self.status = component, time, status
+
+
+class Instance:
+    """One FMU instance of a component, with its variables, outputs and log."""
+
+    def __init__(self, component):
+        self.name = component.name
+        self.model = component.model
+        self.variables = {v.name: v for v in self.model.modelVariables}
+        self.outputs = [v for v in self.model.modelVariables if v.causality == "output"]
+        self.output_vrs = [v.valueReference for v in self.outputs]
+        self.log = []
+        self.unzipdir = extract(str(component.fmu))  # its own folder, removed when it is freed
+        self.fmu = FMU2Slave(
+            guid=self.model.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.model.coSimulation.modelIdentifier,
+            instanceName=component.name,
+        )
+        _INSTANCES[self.name] = self
+        try:
+            self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
+        except Exception:  # fmpy raises a plain Exception when fmi2Instantiate returns NULL
+            _INSTANCES.pop(self.name, None)
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            raise RunError(self.name, 0.0, 3, self.log or ["fmi2Instantiate returned NULL"]) from None
+
+    def record(self, status, text):
+        self.log.append(f"[{STATUS.get(status, status)}] {text}")
+        if status >= 1:
+            print(f"{self.name}: [{STATUS.get(status, status)}] {text}")
+
+    def set(self, names, values):
+        by_type = {}
+        for name, value in zip(names, values):
+            variable = self.variables[name]
+            by_type.setdefault(variable.type, ([], []))
+            by_type[variable.type][0].append(variable.valueReference)
+            by_type[variable.type][1].append(value)
+        for kind, (vrs, vals) in by_type.items():
+            if kind == "Real":
+                self.fmu.setReal(vrs, [float(v) for v in vals])
+            elif kind in ("Integer", "Enumeration"):
+                self.fmu.setInteger(vrs, [int(float(v)) for v in vals])
+            elif kind == "Boolean":
+                self.fmu.setBoolean(vrs, [str(v).lower() in ("1", "true") for v in vals])
+            elif kind == "String":
+                self.fmu.setString(vrs, [str(v) for v in vals])
+            else:
+                raise SystemFileError(f"component {self.name}: variables of type {kind} are not supported")
+
+    def get_outputs(self):
+        reals = [v for v in self.outputs if v.type == "Real"]
+        values = dict(zip((v.name for v in reals), self.fmu.getReal([v.valueReference for v in reals])))
+        ints = [v for v in self.outputs if v.type != "Real"]
+        if ints:
+            values.update(zip((v.name for v in ints), self.fmu.getInteger([v.valueReference for v in ints])))
+        return values
+
+    def free(self):
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass
+        self.fmu.freeInstance()
+        _INSTANCES.pop(self.name, None)
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+# fmpy's native proxy, which formats the variadic C logger call, holds one Python logger for
+# the process: it routes each message to its Instance by the instance name the FMU passes.
+_INSTANCES = {}
+_CALLBACKS = []
+
+
+def _route(env, instance_name, status, category, message):
+    name = instance_name.decode(errors="replace") if instance_name else ""
+    text = message.decode(errors="replace") if message else ""
+    target = _INSTANCES.get(name)
+    if target is not None:
+        target.record(status, text)
+    else:
+        print(f"{name}: [{STATUS.get(status, status)}] {text}")
+
+
+def _callbacks():
+    if not _CALLBACKS:
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(_route)
+        callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(byref(callbacks))
+        _CALLBACKS.append(callbacks)
+    return _CALLBACKS[0]
+
+
+def feedthrough(model):
+    """{output name: set of input names it depends on directly} from ModelStructure/Outputs."""
+    result = {}
+    for unknown in model.outputs:
+        deps = unknown.dependencies
+        inputs = {v.name for v in model.modelVariables if v.causality == "input"}
+        result[unknown.variable.name] = inputs if deps is None else {d.name for d in deps if d.name in inputs}
+    return result
+
+
+def resolution_order(system):
+    """Components in an order where every feedthrough output is final before it is read."""
+    feeds = {name: feedthrough(c.model) for name, c in system.components.items()}
+    before = {name: set() for name in system.components}
+    for c in system.connections:
+        if feeds[c.source].get(c.output):
+            before[c.target].add(c.source)
+    order, done, visiting = [], set(), []
+
+    def visit(name):
+        if name in done:
+            return
+        if name in visiting:
+            loop = visiting[visiting.index(name):] + [name]
+            raise SystemFileError("algebraic loop under Gauss-Seidel: " + " -> ".join(reversed(loop)))
+        visiting.append(name)
+        for other in sorted(before[name]):
+            visit(other)
+        visiting.pop()
+        done.add(name)
+        order.append(name)
+
+    for name in system.components:
+        visit(name)
+    return order
+
+
+def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=None):
+    """Run the system; returns (column names, rows). With `output`, the rows also go to a CSV
+    in the FMI cross-check format (time first, quoted names), flushed as they come, so a run
+    that fails midway leaves its results up to the failure."""
+    if algorithm not in (GAUSS_SEIDEL, JACOBI):
+        raise SystemFileError(f"algorithm must be {GAUSS_SEIDEL} or {JACOBI}, got {algorithm!r}")
+    start = system.start_time
+    stop = stop_time if stop_time is not None else system.stop_time
+    h = step_size if step_size is not None else system.step_size
+    if stop is None or h is None:
+        raise SystemFileError(f"{system.name}: no stop time or step size (set them in the SSD or on the command line)")
+    if not h > 0 or not stop > start:
+        raise SystemFileError(f"step size {h} must be > 0 and stop time {stop} after start time {start}")
+    order = resolution_order(system) if algorithm == GAUSS_SEIDEL else list(system.components)
+    feeds = {name: feedthrough(c.model) for name, c in system.components.items()}
+    # outputs without feedthrough are final at t_i before any input is set; read those first
+    read_first = [name for name in order if not all(feeds[name].values())]
+    read_after = {name for name in order if any(feeds[name].values())}
+    inputs_of = {name: [] for name in system.components}
+    for c in system.connections:
+        inputs_of[c.target].append(c)
+    n_steps = round((stop - start) / h)
+    instances = {}
+    rows = []
+    writer = file = None
+    try:
+        for name in order:
+            instances[name] = Instance(system.components[name])
+        columns = ["time"] + [f"{name}.{v.name}" for name in order for v in instances[name].outputs]
+        if output is not None:
+            file = open(output, "w", newline="")
+            writer = csv.writer(file, quoting=csv.QUOTE_NONNUMERIC)
+            writer.writerow(columns)
+        for name in order:
+            inst, component = instances[name], system.components[name]
+            _call(inst, start, inst.fmu.setupExperiment, startTime=start, stopTime=stop)
+            _call(inst, start, inst.fmu.enterInitializationMode)
+            if component.parameters:
+                _call(inst, start, inst.set, list(component.parameters), list(component.parameters.values()))
+            _call(inst, start, inst.fmu.exitInitializationMode)
+        outputs = {}
+        for i in range(n_steps + 1):
+            t = start + i * h
+            for name in order if algorithm == JACOBI else read_first:
+                outputs[name] = _call(instances[name], t, instances[name].get_outputs)
+            for name in order:
+                inst = instances[name]
+                links = inputs_of[name]
+                if links:
+                    _call(inst, t, inst.set, [c.input for c in links], [outputs[c.source][c.output] for c in links])
+                if algorithm == GAUSS_SEIDEL and name in read_after:
+                    outputs[name] = _call(inst, t, inst.get_outputs)
+            row = [t] + [outputs[name][v.name] for name in order for v in instances[name].outputs]
+            rows.append(row)
+            if writer:
+                writer.writerow(row)
+            if i == n_steps:
+                break
+            for name in order:
+                _call(instances[name], t, instances[name].fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
+        return columns, rows
+    finally:
+        if file:
+            file.close()
+        for inst in instances.values():
+            inst.free()
+
+
+def _call(instance, t, fn, *args, **kwargs):
+    try:
+        return fn(*args, **kwargs)
+    except FMICallException as error:
+        raise RunError(instance.name, t, error.status, instance.log) from None

@@ -1,0 +1,292 @@
+"""SSP system files: read with fmpy, checked before any FMU runs.
+
+A system is a `.ssp` archive or a folder holding `SystemStructure.ssd` (and its `.ssv`
+parameter sets). fmpy parses and schema-validates the SSD; this module adds what a master
+needs and fmpy leaves out: the parameter values of ParameterBindings and `.ssv` files,
+the DefaultExperiment, the step size, and the checks that refuse a broken system before the
+run, each message naming the item.
+
+An archive's members are extracted into a private temporary folder (each member path checked
+to stay inside it, sizes bounded) and its FMU sources resolved there; `open_system` removes
+the folder when the run ends, however it ends. A component source that is not found beside
+the SSD is looked for by file name in `fmu_dir` (the shipped systems name `resources/X.fmu`).
+"""
+
+import atexit
+import io
+import math
+import shutil
+import tempfile
+import zipfile
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+
+from fmpy import read_model_description
+from fmpy.ssp.ssd import read_ssd
+from lxml import etree
+
+SSD_NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+}
+
+
+class SystemFileError(ValueError):
+    """A system file that cannot run; the message names the offending item."""
+
+
+@dataclass
+class Component:
+    name: str
+    fmu: Path
+    parameters: dict = field(default_factory=dict)  # variable name -> value (str from XML, or number)
+    model: object = None  # fmpy ModelDescription, once loaded
+
+
+@dataclass
+class Connection:
+    source: str  # component name
+    output: str
+    target: str
+    input: str
+
+
+@dataclass
+class System:
+    name: str
+    path: Path
+    components: dict
+    connections: list
+    start_time: float
+    stop_time: float
+    step_size: float
+    warnings: list = field(default_factory=list)
+    workdir: str = None  # the private folder an archive was extracted to
+
+    def close(self):
+        if self.workdir:
+            shutil.rmtree(self.workdir, ignore_errors=True)
+            _WORKDIRS.discard(self.workdir)
+            self.workdir = None
+
+
+# the extraction folders not yet removed: removed at exit too, should a caller forget close()
+_WORKDIRS = set()
+atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in list(_WORKDIRS)])
+MAX_ARCHIVE_BYTES = 4 << 30  # extracted size of an .ssp archive, all members together
+MAX_ARCHIVE_MEMBERS = 10000
+
+
+@contextmanager
+def open_system(path, fmu_dir=None, check=True):
+    """`load_system` whose extraction folder is removed when the block ends."""
+    system = load_system(path, fmu_dir, check)
+    try:
+        yield system
+    finally:
+        system.close()
+
+
+def load_system(path, fmu_dir=None, check=True):
+    """Read an SSP system and, with `check`, refuse it (SystemFileError) if it cannot run.
+    An archive is extracted into a private folder: call `close()`, or use `open_system`."""
+    path = Path(path)
+    if not path.exists():
+        raise SystemFileError(f"system file not found: {path}")
+    workdir = None
+    if path.is_file() and path.name != "SystemStructure.ssd":
+        workdir = _extract(path)
+    try:
+        return _load(path, Path(workdir) if workdir else path, fmu_dir, check, workdir)
+    except BaseException:
+        if workdir:
+            shutil.rmtree(workdir, ignore_errors=True)
+            _WORKDIRS.discard(workdir)
+        raise
+
+
+def _extract(archive):
+    """Extract an .ssp into a new private folder, refusing members that would land outside it."""
+    try:
+        members = zipfile.ZipFile(archive).infolist()
+    except (zipfile.BadZipFile, OSError) as error:
+        raise SystemFileError(f"{archive}: not an SSP archive ({error})") from None
+    if len(members) > MAX_ARCHIVE_MEMBERS:
+        raise SystemFileError(f"{archive}: {len(members)} members, more than {MAX_ARCHIVE_MEMBERS}")
+    total = 0
+    for member in members:
+        name = PurePosixPath(member.filename)
+        if name.is_absolute() or ".." in name.parts or "\\" in member.filename or ":" in member.filename:
+            raise SystemFileError(f"{archive}: member {member.filename!r} would be extracted outside the archive's folder")
+        total += member.file_size
+        if total > MAX_ARCHIVE_BYTES:
+            raise SystemFileError(f"{archive}: more than {MAX_ARCHIVE_BYTES >> 30} GiB once extracted")
+    workdir = tempfile.mkdtemp(prefix="seacosim_ssp_")
+    _WORKDIRS.add(workdir)
+    try:
+        with zipfile.ZipFile(archive) as opened:
+            opened.extractall(workdir)
+    except (zipfile.BadZipFile, OSError) as error:
+        shutil.rmtree(workdir, ignore_errors=True)
+        _WORKDIRS.discard(workdir)
+        raise SystemFileError(f"{archive}: cannot be extracted ({error})") from None
+    return workdir
+
+
+def _load(path, folder, fmu_dir, check, workdir):
+    archive, base = _as_archive(folder)
+    try:
+        ssd = read_ssd(archive)
+    except Exception as error:  # fmpy raises plain Exception for schema problems
+        raise SystemFileError(f"{path}: {error}") from None
+    archive.seek(0)
+    root = etree.parse(zipfile.ZipFile(archive).open("SystemStructure.ssd")).getroot()
+    start, stop = _default_experiment(root)
+    components = {}
+    for element in ssd.system.elements:
+        parameters = {}
+        for binding in element.parameterBindings:
+            prefix = binding.prefix or ""
+            for parameter_set in binding.parameterValues:
+                for parameter in parameter_set.parameters:
+                    name = parameter.name[len(prefix):] if parameter.name.startswith(prefix) else parameter.name
+                    parameters[name] = parameter.value
+        components[element.name] = Component(element.name, _source(base, element.source, fmu_dir), parameters)
+    connections = [
+        Connection(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections
+    ]
+    system = System(ssd.name or path.stem, path, components, connections, start, stop, _step_size(root),
+                    workdir=workdir)
+    if check:
+        check_system(system)
+    return system
+
+
+def _source(base, source, fmu_dir):
+    fmu = (base / source).resolve()
+    if not fmu.is_file() and fmu_dir is not None and (Path(fmu_dir) / fmu.name).is_file():
+        return (Path(fmu_dir) / fmu.name).resolve()
+    return fmu
+
+
+def _as_archive(path):
+    """fmpy reads SSDs from an archive: a folder is packed in memory. Returns (archive, base folder)."""
+    if path.is_dir():
+        if not (path / "SystemStructure.ssd").is_file():
+            raise SystemFileError(f"{path} holds no SystemStructure.ssd")
+        buffer = io.BytesIO()
+        with zipfile.ZipFile(buffer, "w") as archive:
+            for file in path.rglob("*"):
+                if file.is_file() and file.suffix in (".ssd", ".ssv", ".ssm"):
+                    archive.write(file, file.relative_to(path))
+        buffer.seek(0)
+        return buffer, path
+    return _as_archive(path.parent)  # the SystemStructure.ssd itself
+
+
+def _default_experiment(root):
+    experiment = root.find("ssd:DefaultExperiment", SSD_NS)
+    if experiment is None:
+        return 0.0, None
+    stop = experiment.get("stopTime")
+    return float(experiment.get("startTime", 0.0)), (float(stop) if stop is not None else None)
+
+
+def _step_size(root):
+    """The OSP annotation's baseStepSize, which libcosim reads too; None if absent."""
+    algorithm = root.find(".//osp:FixedStepAlgorithm", SSD_NS)
+    return float(algorithm.get("baseStepSize")) if algorithm is not None else None
+
+
+def check_system(system):
+    """Refuse what cannot run, naming it; collect warnings for unconnected inputs."""
+    load_models(system)
+    check_connections(system)
+
+
+def load_models(system):
+    """Read each component's modelDescription and check its parameter bindings."""
+    for component in system.components.values():
+        if not component.fmu.is_file():
+            raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu} "
+                                  "(build the FMUs with `seacosim build`, or give their folder with --fmus)")
+        try:
+            component.model = read_model_description(str(component.fmu))
+        except Exception as error:
+            raise SystemFileError(f"component {component.name}: cannot read {component.fmu.name}: {error}") from None
+        variables = _variables(component)
+        for name, value in component.parameters.items():
+            variable = variables.get(name)
+            if variable is None:
+                raise SystemFileError(f"component {component.name}: parameter binding names unknown variable {name!r}")
+            if variable.causality not in ("parameter", "input") and variable.variability != "tunable":
+                raise SystemFileError(f"component {component.name}: {name} is a {variable.causality}, it cannot be set")
+            if variable.type != "String":
+                _number(component.name, name, value)
+
+
+def check_connections(system):
+    """Connections between existing outputs and inputs of one type; warnings for loose inputs."""
+    for c in system.connections:
+        where = f"connection {c.source}.{c.output} -> {c.target}.{c.input}"
+        source = _variable_of(system, c.source, c.output, where)
+        target = _variable_of(system, c.target, c.input, where)
+        if source.causality != "output":
+            raise SystemFileError(f"{where}: {c.source}.{c.output} is a {source.causality}, not an output")
+        if target.causality != "input":
+            raise SystemFileError(f"{where}: {c.target}.{c.input} is a {target.causality}, not an input")
+        if source.type != target.type:
+            raise SystemFileError(f"{where}: type {source.type} does not match {target.type}")
+    driven = {(c.target, c.input) for c in system.connections}
+    for component in system.components.values():
+        for variable in component.model.modelVariables:
+            if variable.causality == "input" and (component.name, variable.name) not in driven \
+                    and variable.name not in component.parameters:
+                system.warnings.append(f"input {component.name}.{variable.name} is not connected; "
+                                       f"it keeps its start value {variable.start}")
+    if system.step_size is not None and not system.step_size > 0:
+        raise SystemFileError(f"step size {system.step_size} must be > 0")
+
+
+def _variables(component):
+    return {v.name: v for v in component.model.modelVariables}
+
+
+def _variable_of(system, component_name, variable_name, where):
+    component = system.components.get(component_name)
+    if component is None:
+        raise SystemFileError(f"{where}: unknown component {component_name!r}")
+    variable = _variables(component).get(variable_name)
+    if variable is None:
+        raise SystemFileError(f"{where}: component {component_name} has no variable {variable_name!r}")
+    return variable
+
+
+def _number(component, name, value):
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise SystemFileError(f"component {component}: parameter {name} = {value!r} is not a number") from None
+    if not math.isfinite(number):
+        raise SystemFileError(f"component {component}: parameter {name} = {value!r} is not finite")
+    return number
+
+
+def apply_overrides(system, assignments):
+    """--set component.parameter=value overrides, checked like the bindings."""
+    for assignment in assignments:
+        target, sep, value = assignment.partition("=")
+        component_name, dot, name = target.partition(".")
+        if not sep or not dot:
+            raise SystemFileError(f"--set {assignment!r}: expected component.parameter=value")
+        component = system.components.get(component_name)
+        if component is None:
+            raise SystemFileError(f"--set {assignment!r}: unknown component {component_name!r}")
+        variable = _variables(component).get(name)
+        if variable is None or variable.causality not in ("parameter", "input"):
+            raise SystemFileError(f"--set {assignment!r}: {component_name} has no parameter {name!r}")
+        if variable.type != "String":
+            _number(component_name, name, value)
+        component.parameters[name] = value
