@@ -34,6 +34,8 @@ from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, 
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
+from .parameters import metadata
+
 INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
 
 
@@ -50,6 +52,14 @@ class Port(NamedTuple):
     integer: bool = False
     text: bool = False  # a String parameter (a file name, say)
     depends_on: tuple = ()  # an output's direct feedthrough: the inputs it depends on at the same instant
+
+
+def parameter_ports(params_type, names=None):
+    """The PARAMETER ports of an annotated parameter NamedTuple (`parameters.param`), with its
+    defaults as start values; `names` picks and orders a subset."""
+    meta, defaults = metadata(params_type), params_type()
+    return tuple(Port(name, PARAMETER, meta[name].unit, meta[name].description, getattr(defaults, name),
+                      min=meta[name].min, max=meta[name].max) for name in (names or params_type._fields))
 
 
 def _typed(port, value):

@@ -84,7 +84,8 @@ def test_two_builds_do_not_shadow_each_other(tmp_path, fmus, monkeypatch):
     def changed(name):
         files = bundle(name)
         model = "fmus/medusa_plant/model.py"
-        files[model] = files[model].replace(b"K: float = 3.6e-3", b"K: float = 7.2e-3")
+        assert b"min=0.0) = 3.6e-3" in files[model]
+        files[model] = files[model].replace(b"min=0.0) = 3.6e-3", b"min=0.0) = 7.2e-3")
         return files
 
     monkeypatch.setattr(fmu_build, "bundle_files", changed)

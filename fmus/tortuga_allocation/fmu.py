@@ -3,19 +3,10 @@
 import numpy as np
 
 from .model import TortugaParams, allocate
-from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import INPUT, OUTPUT, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
 
-_P = TortugaParams()
 _ALL_INPUTS = ("tau_x", "tau_y", "tau_n", "alpha_1", "alpha_2", "alpha_3", "alpha_4")
-_UNITS = {"a": "m", "b": "m", "f_max": "N", "D_u": "kg/s", "D_v": "kg/s", "D_r": "kg.m2/s", "m_u": "kg",
-          "m_v": "kg", "I_z": "kg.m2", "max_at": "1", "delta": "rad", "max_at_hull": "1", "delta_hull": "rad",
-          "gamma_d": "N.m", "direction_tol": "rad"}
-PARAMETER_PORTS = tuple(
-    Port(name, PARAMETER, _UNITS[name], f"{name}: Tortuga model parameter (assumption, see README)",
-         getattr(_P, name), min=0.0, max=(1.0 if name.startswith("max_at") else None))
-    for name in TortugaParams._fields
-)
 
 
 class TortugaAllocation(Fmi2Slave):
@@ -31,7 +22,7 @@ class TortugaAllocation(Fmi2Slave):
         Port("F_x", OUTPUT, "N", "realised surge force, attenuated", depends_on=_ALL_INPUTS),
         Port("F_y", OUTPUT, "N", "realised sway force, attenuated", depends_on=_ALL_INPUTS),
         Port("N_z", OUTPUT, "N.m", "realised yaw moment, attenuated", depends_on=_ALL_INPUTS),
-    ) + PARAMETER_PORTS
+    ) + parameter_ports(TortugaParams)
 
     def output(self, name):
         params = self.values_of(TortugaParams)

@@ -2,17 +2,9 @@
 
 from .model import TortugaPlantParams, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
-from ...fmi_slave import INPUT, PARAMETER, Port
+from ...fmi_slave import INPUT, PARAMETER, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
 
-_P = TortugaPlantParams()
-_UNITS = {"m_u": "kg", "m_v": "kg", "I_z": "kg.m2", "D_u": "kg/s", "D_v": "kg/s", "D_r": "kg.m2/s",
-          "D_uu": "kg/m", "D_vv": "kg/m", "D_rr": "kg.m2"}
-PARAMETER_PORTS = tuple(
-    Port(name, PARAMETER, _UNITS[name], f"{name} of M nu_dot + D(nu) nu = tau (assumption, see README)",
-         getattr(_P, name), min=(1e-9 if name in ("m_u", "m_v", "I_z") else 0.0))
-    for name in TortugaPlantParams._fields
-)
 
 
 class TortugaPlant(Fmi2Slave):
@@ -24,7 +16,7 @@ class TortugaPlant(Fmi2Slave):
         *CURRENT_INPUTS,
         *POSE_OUTPUTS,
         Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1, integer=True),
-    ) + PARAMETER_PORTS
+    ) + parameter_ports(TortugaPlantParams)
 
     def advance(self, t, h):
         params = self.values_of(TortugaPlantParams)

@@ -13,14 +13,15 @@ import numpy as np
 from ..bearing import bearing_cos_sin
 from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
 from ...jit import jitable
+from ...parameters import param
 
 
 class SwitchingParams(NamedTuple):
     """Reference law parameters, paper 1 Table 2."""
 
-    a0: float = 45.0  # percent
-    da: float = 15.0  # percent, > 0
-    dpsi: float = np.deg2rad(-63.0)  # rad
+    a0: param("%", "constant command term a0 (Table 2)") = 45.0
+    da: param("%", "switching amplitude (Table 2)", min=0.0) = 15.0
+    dpsi: param("rad", "angle correction (Table 2: -63 deg)") = np.deg2rad(-63.0)
 
 
 @jitable

@@ -1,10 +1,9 @@
 """TortugaVelocity FMU: speed and heading demand to tau (model.py), with a step of beta_d."""
 
 from .model import VelocityGains, control
-from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
+from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
 
-_K = VelocityGains()
 _FEEDTHROUGH = ("psi", "u", "v", "r")
 
 
@@ -24,9 +23,7 @@ class TortugaVelocity(Fmi2Slave):
         Port("beta_d_after", PARAMETER, "rad", "demanded direction from step_time on"),
         Port("step_time", PARAMETER, "s", "time of the beta_d step", 1e9),
         Port("psi_d", PARAMETER, "rad", "demanded heading"),
-        *(Port(name, PARAMETER, unit, f"gain {name}", getattr(_K, name), min=0.0) for name, unit in
-          (("K_u", "kg/s"), ("K_v", "kg/s"), ("K_psi", "N.m/rad"), ("K_r", "N.m.s/rad"), ("D_u", "kg/s"), ("D_v", "kg/s"))),
-    )
+    ) + parameter_ports(VelocityGains)
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)

@@ -10,16 +10,18 @@ from typing import NamedTuple
 import numpy as np
 
 from ...fmus.tortuga_allocation.model import wrap
+from ...fmus.tortuga_vehicle import VEHICLE, same_as
 from ...jit import jitable
+from ...parameters import param
 
 
 class VelocityGains(NamedTuple):
-    K_u: float = 120.0  # N s/m
-    K_v: float = 120.0
-    K_psi: float = 40.0  # N m/rad
-    K_r: float = 10.0  # N m s/rad
-    D_u: float = 60.0  # N s/m, damping used as feed-forward
-    D_v: float = 60.0
+    K_u: param("kg/s", "gain K_u on the surge speed error", min=0.0) = 120.0
+    K_v: param("kg/s", "gain K_v on the sway speed error", min=0.0) = 120.0
+    K_psi: param("N.m/rad", "gain K_psi on the heading error", min=0.0) = 40.0
+    K_r: param("N.m.s/rad", "gain K_r on the yaw rate", min=0.0) = 10.0
+    D_u: same_as("D_u") = VEHICLE.D_u  # the vehicle's damping, used as feed-forward
+    D_v: same_as("D_v") = VEHICLE.D_v
 
 
 @jitable

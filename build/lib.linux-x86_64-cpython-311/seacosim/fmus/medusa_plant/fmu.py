@@ -3,25 +3,9 @@
 from ...conventions import FAILED_NONE, FAILED_PORT, saturate
 from .model import MedusaParams, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
-from ...fmi_slave import INPUT, PARAMETER, Port
+from ...fmi_slave import INPUT, PARAMETER, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
 
-_P = MedusaParams()
-PARAMETER_PORTS = (
-    Port("X_u", PARAMETER, "kg/s", "linear surge damping coefficient X_u (Table 2)", _P.X_u, max=0.0),
-    Port("X_uu", PARAMETER, "kg/m", "quadratic surge damping coefficient X_|u|", _P.X_uu, max=0.0),
-    Port("Y_v", PARAMETER, "kg/s", "linear sway damping coefficient Y_v", _P.Y_v, max=0.0),
-    Port("Y_vv", PARAMETER, "kg/m", "quadratic sway damping coefficient Y_|v|", _P.Y_vv, max=0.0),
-    Port("N_r", PARAMETER, "kg.m2/s", "linear yaw damping coefficient N_r", _P.N_r, max=0.0),
-    Port("N_rr", PARAMETER, "kg.m2", "quadratic yaw damping coefficient N_|r|", _P.N_rr, max=0.0),
-    Port("K", PARAMETER, "N", "thrust per squared percent of command, F = K |a| a (eqs. 6-7)", _P.K, min=0.0),
-    Port("L", PARAMETER, "m", "distance of each stern thruster to the symmetry axis", _P.L, min=0.0),
-    Port("m_u", PARAMETER, "kg", "surge mass including added mass", _P.m_u, min=1e-9),
-    Port("m_v", PARAMETER, "kg", "sway mass including added mass", _P.m_v, min=1e-9),
-    Port("m_r", PARAMETER, "kg.m2", "yaw inertia including added inertia", _P.m_r, min=1e-9),
-    Port("a_min", PARAMETER, "%", "lower command bound (eq. 17)", _P.a_min, min=-100.0, max=100.0),
-    Port("a_max", PARAMETER, "%", "upper command bound (eq. 17)", _P.a_max, min=-100.0, max=100.0),
-)
 
 
 class MedusaPlant(Fmi2Slave):
@@ -41,7 +25,7 @@ class MedusaPlant(Fmi2Slave):
              min=FAILED_NONE, max=FAILED_PORT, integer=True),
         Port("fault_time", PARAMETER, "s", "time from which the failed thruster produces no thrust"),
         Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1, integer=True),
-    ) + PARAMETER_PORTS
+    ) + parameter_ports(MedusaParams)
 
     def initialize(self):
         self.x, self.y, self.psi = self.x0, self.y0, self.psi0

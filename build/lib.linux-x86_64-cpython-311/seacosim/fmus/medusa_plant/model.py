@@ -15,25 +15,26 @@ import numpy as np
 
 from ...conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD, saturate
 from ...jit import jitable
+from ...parameters import param
 
 
 
 class MedusaParams(NamedTuple):
     """Vehicle model constants, paper 1 Table 2 (SI units)."""
 
-    X_u: float = -0.2  # kg/s, linear surge damping
-    X_uu: float = -25.0  # kg/m, quadratic surge damping X_|u|
-    Y_v: float = -55.1  # kg/s
-    Y_vv: float = -101.3  # kg/m, Y_|v|
-    N_r: float = -4.14  # kg m^2/s
-    N_rr: float = -6.23  # kg m^2, N_|r|
-    K: float = 3.6e-3  # N per (percent)^2, thrust constant of eqs. 6-7
-    L: float = 0.25  # m, thruster distance to the symmetry axis
-    m_u: float = 37.0  # kg, surge mass incl. added mass
-    m_v: float = 47.0  # kg, sway mass incl. added mass
-    m_r: float = 4.64  # kg m^2, yaw inertia incl. added inertia
-    a_min: float = -60.0  # percent, safe command interval of eq. 17
-    a_max: float = 60.0  # percent
+    X_u: param("kg/s", "linear surge damping coefficient X_u (Table 2)", max=0.0) = -0.2
+    X_uu: param("kg/m", "quadratic surge damping coefficient X_|u|", max=0.0) = -25.0
+    Y_v: param("kg/s", "linear sway damping coefficient Y_v", max=0.0) = -55.1
+    Y_vv: param("kg/m", "quadratic sway damping coefficient Y_|v|", max=0.0) = -101.3
+    N_r: param("kg.m2/s", "linear yaw damping coefficient N_r", max=0.0) = -4.14
+    N_rr: param("kg.m2", "quadratic yaw damping coefficient N_|r|", max=0.0) = -6.23
+    K: param("N", "thrust per squared percent of command, F = K |a| a (eqs. 6-7)", min=0.0) = 3.6e-3
+    L: param("m", "distance of each stern thruster to the symmetry axis", min=0.0) = 0.25
+    m_u: param("kg", "surge mass including added mass", min=1e-9) = 37.0
+    m_v: param("kg", "sway mass including added mass", min=1e-9) = 47.0
+    m_r: param("kg.m2", "yaw inertia including added inertia", min=1e-9) = 4.64
+    a_min: param("%", "lower command bound (eq. 17)", min=-100.0, max=100.0) = -60.0
+    a_max: param("%", "upper command bound (eq. 17)", min=-100.0, max=100.0) = 60.0
 
 
 @jitable

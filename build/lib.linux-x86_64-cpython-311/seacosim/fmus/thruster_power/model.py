@@ -18,27 +18,28 @@ from typing import NamedTuple
 import numpy as np
 
 from ...jit import jitable
+from ...parameters import param
 
 
 class PowerParams(NamedTuple):
     """Energy model constants, paper 1 Table 2 (values of Häusler 2015 for MEDUSA)."""
 
-    R_a: float = 0.66  # ohm, armature resistance
-    K_e: float = 0.259022  # V s, electrical constant (= K_t)
-    K_t: float = 0.259022  # N m/A, torque constant
-    P_p: float = 26.0  # W, hotel power of computers and payload
-    b: float = 1e-6  # N m s, viscous friction of the propeller shaft
-    n_max: float = 71.6  # rev/s at a = 100 %
-    rho: float = 1023.0  # kg/m^3, sea water density
-    d_p: float = 0.076  # m, propeller diameter (R_p = d_p / 2)
-    l_y: float = 0.15  # m, y of the portside propeller in {B}; the starboard one is at -l_y
-    k1: float = 0.7  # blade radius fraction of the L-model
-    k2: float = 1.35  # pitch parameter, zeta_p = atan(k2 / pi)
-    C_L_max: float = 0.5749
-    C_D_max: float = 1.0383
-    C_D_min: float = 0.0273
-    o_L: float = np.deg2rad(-1.6157)  # rad, lift offset
-    o_D: float = np.deg2rad(1.9309)  # rad, drag offset
+    R_a: param("Ohm", "armature resistance", min=0.0) = 0.66
+    K_e: param("V.s", "electrical constant (= K_t)", min=0.0) = 0.259022
+    K_t: param("N.m/A", "torque constant", min=1e-9) = 0.259022
+    P_p: param("W", "hotel power of computers and payload, included in P", min=0.0) = 26.0
+    b: param("N.m.s", "viscous friction of the propeller shaft", min=0.0) = 1e-6
+    n_max: param("1/s", "propeller speed at a = 100 %", min=0.0) = 71.6
+    rho: param("kg/m3", "sea water density", min=0.0) = 1023.0
+    d_p: param("m", "propeller diameter (R_p = d_p / 2)", min=0.0) = 0.076
+    l_y: param("m", "lateral position of the propeller in the body frame (portside +0.15, starboard -0.15)") = 0.15
+    k1: param("1", "blade radius fraction of the L-model", min=0.0) = 0.7
+    k2: param("1", "pitch parameter, zeta_p = atan(k2 / pi)") = 1.35
+    C_L_max: param("1", "maximum lift coefficient") = 0.5749
+    C_D_max: param("1", "maximum drag coefficient") = 1.0383
+    C_D_min: param("1", "minimum drag coefficient") = 0.0273
+    o_L: param("rad", "lift offset angle") = np.deg2rad(-1.6157)
+    o_D: param("rad", "drag offset angle") = np.deg2rad(1.9309)
 
 
 @jitable

@@ -16,39 +16,20 @@ Errata and gaps relied on (MODEL-NOTES, paper 2, item 3):
   (with D_u = D_v; eq. 9 as printed fits neither table), see `manoeuvrability`;
 - G_m uses |sum_i At_i sin(alpha_i - beta_d)| in its transverse constraint.
 
-The paper gives no Tortuga data: every number in TortugaParams is an assumption (README).
+The paper gives no Tortuga data: every number in TortugaParams (`fmus/tortuga_vehicle.py`) is an assumption (README).
 Angles in rad, forces in N, lengths in m. Functions take floats or numpy arrays (broadcast over
 configurations: the last axis of `alpha` is the thruster index).
 """
 
 from functools import lru_cache
-from typing import NamedTuple
 
 import numpy as np
 
 from ...jit import jitable
+from ..tortuga_vehicle import TortugaParams
+
 
 N_THRUSTERS = 4
-
-
-class TortugaParams(NamedTuple):
-    """Assumed Tortuga 500 data (the paper gives none; see the component README)."""
-
-    a: float = 0.25  # m, longitudinal offset of the thrusters from the centre
-    b: float = 0.20  # m, lateral offset; T1 (a, b), T2 (a, -b), T3 (-a, -b), T4 (-a, b)
-    f_max: float = 40.0  # N, maximal thrust of one thruster, forward and reverse alike
-    D_u: float = 60.0  # N s/m, linearised surge damping
-    D_v: float = 60.0  # N s/m, linearised sway damping
-    D_r: float = 8.0  # N m s/rad, linearised yaw damping
-    m_u: float = 40.0  # kg, surge mass with added mass
-    m_v: float = 50.0  # kg, sway mass with added mass
-    I_z: float = 2.5  # kg m^2, yaw inertia with added inertia (I_z + N_rdot)
-    max_at: float = 0.4  # maximal thrust attenuation of a thruster blown by another's jet
-    delta: float = np.deg2rad(20.0)  # rad, angular half-width of the tandem interaction
-    max_at_hull: float = 0.3  # maximal attenuation of a thruster whose jet hits the hull
-    delta_hull: float = np.deg2rad(30.0)  # rad, angular half-width of the hull interaction
-    gamma_d: float = 1e-3  # N m, torque bound of eq. 8 at full thrust
-    direction_tol: float = np.deg2rad(1.0)  # rad, tolerance on eq. 7 (a 1-degree grid needs 1 deg)
 
 
 @lru_cache(maxsize=64)

@@ -1,9 +1,9 @@
 """Tortuga ROV in the horizontal plane: M nu_dot + D(nu) nu = tau (paper 2, eq. 1 with C = 0,
 g = 0, diagonal damping, section 2.2), nu = [u, v, r], eta = [x, y, psi].
 
-The paper gives no masses or damping: TortugaPlantParams holds stated assumptions, the linear
-damping equal to the allocation model's D_u, D_v, D_r so that its velocity gains are the
-plant's steady-state speeds per newton.
+The paper gives no masses or damping: TortugaPlantParams takes the vehicle's assumed data
+(`fmus/tortuga_vehicle.py`), the same linear damping D_u, D_v, D_r as the allocation model, so
+that its velocity gains are the plant's steady-state speeds per newton.
 """
 
 from typing import NamedTuple
@@ -11,18 +11,22 @@ from typing import NamedTuple
 import numpy as np
 
 from ...jit import jitable
+from ...parameters import param
+from ..tortuga_vehicle import VEHICLE, same_as
 
 
 class TortugaPlantParams(NamedTuple):
-    m_u: float = 40.0  # kg, surge mass with added mass (assumption)
-    m_v: float = 50.0  # kg
-    I_z: float = 2.5  # kg m^2, yaw inertia with added inertia (I_z + N_rdot)
-    D_u: float = 60.0  # N s/m, linear damping
-    D_v: float = 60.0
-    D_r: float = 8.0  # N m s/rad
-    D_uu: float = 0.0  # N s^2/m^2, quadratic damping (0: linear only)
-    D_vv: float = 0.0
-    D_rr: float = 0.0
+    """M and D of M nu_dot + D(nu) nu = tau: the vehicle's data (TortugaParams) plus quadratic damping."""
+
+    m_u: same_as("m_u") = VEHICLE.m_u
+    m_v: same_as("m_v") = VEHICLE.m_v
+    I_z: same_as("I_z") = VEHICLE.I_z
+    D_u: same_as("D_u") = VEHICLE.D_u
+    D_v: same_as("D_v") = VEHICLE.D_v
+    D_r: same_as("D_r") = VEHICLE.D_r
+    D_uu: param("kg/m", "quadratic surge damping (0: linear only)", min=0.0) = 0.0
+    D_vv: param("kg/m", "quadratic sway damping", min=0.0) = 0.0
+    D_rr: param("kg.m2", "quadratic yaw damping", min=0.0) = 0.0
 
 
 @jitable
