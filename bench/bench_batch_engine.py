@@ -20,7 +20,7 @@ from seacosim.fmus.medusa_plant.model import MedusaParams  # noqa: E402
 from seacosim.fmus.thruster_power.model import PowerParams  # noqa: E402
 from seacosim.orchestration.homing.batch import simulate_batch  # noqa: E402
 from seacosim.orchestration.homing.closed_loop import TRAJECTORY_COLUMNS, HomingSetup  # noqa: E402
-from seacosim.orchestration.homing.runs import REFERENCE_LAWS  # noqa: E402
+from seacosim.orchestration.homing.laws import LAWS  # noqa: E402
 from seacosim.orchestration.homing.closed_loop import make_simulator  # noqa: E402
 
 
@@ -67,7 +67,7 @@ def main():
     batch = batch_rate()
     no_svml = batch_rate_without_svml()
 
-    simulate = make_simulator(REFERENCE_LAWS["fourier"])
+    simulate = make_simulator(LAWS["fourier"].function)
     empty = np.empty((0, len(TRAJECTORY_COLUMNS)))
     args = (MedusaParams(), PowerParams(), empty)
     vectorised = best_rate(lambda: simulate(tuple(ics.T), theta, short, *args), n_traj * short.n_steps, 2)

@@ -16,8 +16,9 @@ import numpy as np  # noqa: E402
 
 from seacosim.controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
 from seacosim.orchestration.homing.design import GASettings, j_max, optimise, sample_initial_conditions  # noqa: E402
+from seacosim.controllers.mpc_homing import model as mpc  # noqa: E402
 from seacosim.controllers.mpc_homing.model import MpcSettings, plan, shifted  # noqa: E402
-from seacosim.fmus.medusa_plant.model import MedusaParams, step  # noqa: E402
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step  # noqa: E402
 
 
 def main():
@@ -39,9 +40,20 @@ def main():
         commands = plan(state, settings, None if commands is None else shifted(commands, settings))
         times.append(time.perf_counter() - t0)
         for k in range(100):
-            state = step(state, commands[k // 10], 0.0, 0.0, 0.1, 1, 1, 0.0, 0.0, 0.0, MedusaParams())
+            state = step(state, commands[k // 10], 0.0, 0.0, 0.1, PlantConditions(failed_thruster=1), MedusaParams())
     print(f"MPC plan (60 commands, 600-step prediction, L-BFGS-B from 2 starts): median {np.median(times):.3f} s "
           f"per call, max {max(times):.3f} s (paper: about 5.2 s; target below 0.5 s)")
+    # the same plan where the host has no numba: the prediction stepped by numpy, side by side
+    compiled = (mpc._COST, mpc._GRADIENT)
+    first = {}
+    for label, functions in (("numba", compiled), ("numpy", (mpc._window_cost, mpc._numpy_gradient))):
+        mpc._COST, mpc._GRADIENT = functions
+        t0 = time.perf_counter()
+        plan((70.26, 70.26, 5.14, 0.0, 0.0, 0.0), MpcSettings(lam=0.05))
+        first[label] = time.perf_counter() - t0
+    mpc._COST, mpc._GRADIENT = compiled
+    print(f"MPC plan from chi0w: numba {first['numba']:.3f} s, numpy (a host without numba) {first['numpy']:.2f} s: "
+          f"{first['numpy'] / first['numba']:.0f}x slower")
 
 
 if __name__ == "__main__":

@@ -64,6 +64,7 @@ class System:
     step_size: float
     warnings: list = field(default_factory=list)
     workdir: str = None  # the private folder an archive was extracted to
+    fmu_dir: Path = None  # where component sources not found beside the SSD were looked for
 
     def close(self):
         if self.workdir:
@@ -158,7 +159,7 @@ def _load(path, folder, fmu_dir, check, workdir):
         Connection(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections
     ]
     system = System(ssd.name or path.stem, path, components, connections, start, stop, _step_size(root),
-                    workdir=workdir)
+                    workdir=workdir, fmu_dir=fmu_dir)
     if check:
         check_system(system)
     return system
@@ -210,7 +211,8 @@ def load_models(system):
     """Read each component's modelDescription and check its parameter bindings."""
     for component in system.components.values():
         if not component.fmu.is_file():
-            raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu} "
+            where = f" nor in {Path(system.fmu_dir).resolve()}" if system.fmu_dir is not None else ""
+            raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu}{where} "
                                   "(build the FMUs with `seacosim build`, or give their folder with --fmus)")
         try:
             component.model = read_model_description(str(component.fmu))

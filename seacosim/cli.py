@@ -36,7 +36,8 @@ def setup_from_args(args):
 
 def cmd_simulate(args):
     from .orchestration.homing.batch import simulate_batch
-    from .orchestration.homing.runs import law_coefficients, parse_initial_condition, simulate_one, summary
+    from .orchestration.homing.laws import law_coefficients
+    from .orchestration.homing.runs import parse_initial_condition, simulate_one, summary
 
     setup = setup_from_args(args)
     plant = MedusaParams(a_min=args.a_min, a_max=args.a_max)
@@ -201,7 +202,8 @@ def cmd_run(args):
     result = run_homing_system(args.system, args.set, args.plot, args.R_f, algorithm=args.algorithm,
                                stop_time=args.stop_time, output=args.output, step_size=args.step_size,
                                fmu_dir=args.fmus)
-    print(json.dumps(result) if args.json else "\n".join(f"  {k:8s} {v}" for k, v in result.items()))
+    print(json.dumps(result) if args.json else "\n".join(f"  {k:8s} {'never' if v is None and k.startswith('t_') else v}"
+                                                 for k, v in result.items()))
     return 0
 
 

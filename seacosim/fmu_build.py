@@ -33,7 +33,6 @@ from .model_description import complete_model_description
 
 DEFAULT_OUTPUT = Path("build") / "fmus"
 SYSTEMS_OUTPUT = Path("build") / "systems"
-NATIVE_SOURCE = Path(__file__).with_name("native") / "fmi2_python.c"
 
 SLAVE_SCRIPT = '''"""{name} FMU: seacosim's {module}, bundled as the package {package}."""
 
@@ -103,7 +102,7 @@ def bundle_hash(name, files):
     from pythonfmu import __version__ as pythonfmu_version
 
     digest = hashlib.sha256(f"{name}\0{pythonfmu_version}\0".encode() + SLAVE_SCRIPT.encode()
-                            + NATIVE_SOURCE.read_bytes())
+                            + native_binary().read_bytes())
     for rel in sorted(files):
         digest.update(rel.encode() + b"\0" + files[rel] + b"\0")
     return digest.hexdigest()[:12]

@@ -16,7 +16,7 @@ from .controllers.fourier_homing.coefficients import theta_for_lambda
 from .controllers.fourier_homing.model import fourier_law
 from .controllers.switching_homing.model import SwitchingParams, switching_law
 from .conventions import FAILED_STARBOARD
-from .fmus.medusa_plant.model import MedusaParams, step
+from .fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from .fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
 
 def _folder(package):
@@ -41,8 +41,8 @@ def plant_reference():
     state = (0.0,) * 6
     rows = [[0.0, *state]]
     for i in range(PLANT["steps"]):
-        state = step(state, *PLANT["commands"], i * PLANT["dT"], PLANT["dT"], 1, FAILED_STARBOARD,
-                     PLANT["parameters"]["fault_time"], 0.0, 0.0, p)
+        state = step(state, *PLANT["commands"], i * PLANT["dT"], PLANT["dT"],
+                     PlantConditions(1, FAILED_STARBOARD, PLANT["parameters"]["fault_time"]), p)
         if (i + 1) % PLANT["every"] == 0:
             rows.append([round((i + 1) * PLANT["dT"], 9), *map(float, state)])
     return ["time", "x", "y", "psi", "u", "v", "r"], rows

@@ -6,11 +6,13 @@ python THIS once FMU_DIR [NAME ...]
     process imported numba
 python THIS cycles FMU_DIR CYCLES WARMUP
     instantiate / step / free / delete the extraction folder, over and over, the way hosts that
-    manage folders differently from ours do. Each cycle runs every FMU of FMU_DIR once, interleaved, alternately through fmpy's
+    manage folders differently from ours do: CYCLES rounds, each running every FMU of FMU_DIR
+    once (one instantiate / step / free / delete cycle each), interleaved, alternately through fmpy's
 simulate_fmu (which extracts to a temporary folder and deletes it afterwards) and through
 FMU2Slave on a folder this script extracts and deletes. Prints one JSON object: the number of
 FMU runs, the failures, whether every run of an FMU gave the same outputs, and the RSS growth
-per cycle measured over CYCLES cycles after WARMUP cycles (the allocator's own warm-up).
+per round and per FMU cycle, measured over CYCLES rounds after WARMUP rounds (the allocator's
+and numba's own warm-up).
 """
 
 import gc
@@ -118,9 +120,10 @@ def cycles(fmu_dir, cycles, warmup):
             key = (fmu.name, how.__name__)
             same &= first.setdefault(key, outputs) == outputs
     gc.collect()
+    growth = rss() - start
     print(json.dumps({"fmus": [fmu.name for fmu in fmus], "runs": runs, "failures": failures[:10],
-                      "same_outputs": same, "rss_growth_per_cycle": (rss() - start) / cycles,
-                      "cycles": cycles, "warmup": warmup}))
+                      "same_outputs": same, "rss_growth_per_round": growth / cycles,
+                      "rss_growth_per_fmu_cycle": growth / (cycles * len(fmus)), "cycles": cycles, "warmup": warmup}))
 
 
 if __name__ == "__main__":

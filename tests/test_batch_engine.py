@@ -6,7 +6,8 @@ import pytest
 
 from seacosim.orchestration.homing.batch import BLOCK, simulate_batch
 from seacosim.orchestration.homing.closed_loop import HomingSetup, make_simulator
-from seacosim.orchestration.homing.runs import REFERENCE_LAWS, law_coefficients, simulate_one
+from seacosim.orchestration.homing.laws import LAWS, law_coefficients
+from seacosim.orchestration.homing.runs import simulate_one
 from seacosim.fmus.medusa_plant.model import MedusaParams
 from seacosim.fmus.thruster_power.model import PowerParams
 
@@ -45,7 +46,7 @@ def test_per_trajectory_coefficients(chi0w, table_b8):
 def test_numpy_vectorised_path_equals_reference(table_b8):
     ics = random_ics(5, seed=2)
     setup = HomingSetup(n_steps=3000)
-    simulate = make_simulator(REFERENCE_LAWS["fourier"])
+    simulate = make_simulator(LAWS["fourier"].function)
     vectorised = simulate(tuple(ics.T), table_b8[0.5], setup, MedusaParams(), PowerParams(), np.empty((0, 11)))
     for k, ic in enumerate(ics):
         reference, _ = simulate_one("fourier", ic, table_b8[0.5], setup, record=False)

@@ -15,7 +15,8 @@ from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.results import run_homing_system
 from seacosim.orchestration.shipped import SYSTEMS
 from seacosim.orchestration.homing.closed_loop import HomingSetup
-from seacosim.orchestration.homing.runs import CHI0_WORST, law_coefficients
+from seacosim.orchestration.homing.laws import law_coefficients
+from seacosim.orchestration.homing.runs import CHI0_WORST
 from seacosim.orchestration.master import JACOBI, RunError, resolution_order, run
 from seacosim.fmu_build import pack_system
 from seacosim.orchestration.system import SystemFileError, load_system, open_system
@@ -57,6 +58,7 @@ def test_swapping_the_law_is_one_component(fmu_dir):
     assert set(fourier[0]) == set(switching[0])
 
 
+@pytest.mark.slow
 def test_libcosim_runs_the_packed_archive_and_equals_jacobi(tmp_path, fmu_dir):
     n = 16000
     path = tmp_path / "libcosim.npy"

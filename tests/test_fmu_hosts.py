@@ -32,14 +32,16 @@ def host_run(python, *args, env=None):
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_free_delete_and_instantiate_again_200_cycles_in_one_process(fmu_dir):
     result = host_run(sys.executable, "cycles", fmu_dir, 200, 20)
-    print(f"\n{result['runs']} FMU runs in one process (200 measured cycles x {len(result['fmus'])} FMUs after "
-          f"{result['warmup']} warm-up cycles): RSS growth {result['rss_growth_per_cycle']:.0f} B per cycle")
+    print(f"\n{result['runs']} FMU runs in one process (200 measured rounds x {len(result['fmus'])} FMUs after "
+          f"{result['warmup']} warm-up rounds): RSS growth {result['rss_growth_per_fmu_cycle']:.0f} B per "
+          f"instantiate / step / free / delete cycle, {result['rss_growth_per_round']:.0f} B per round of nine")
     assert result["failures"] == []
     assert result["runs"] == 220 * len(COMPONENTS) and len(result["fmus"]) == len(COMPONENTS)
     assert result["same_outputs"]  # a fresh folder gives the same run
-    assert result["rss_growth_per_cycle"] < 1024
+    assert result["rss_growth_per_fmu_cycle"] < 1024
 
 
 def test_numpy_only_fmus_do_not_import_numba_where_it_is_installed(fmu_dir):

@@ -1,7 +1,6 @@
 """The FMUs on their own: valid model descriptions, standalone runs in fmpy, isolation of
 builds, bad input, independent instances and FMU state."""
 
-import importlib.util
 import math
 import sys
 import zipfile
@@ -15,8 +14,8 @@ from fmpy.validation import validate_fmu
 
 from seacosim.controllers.fourier_homing.model import fourier_law
 from seacosim.conventions import FAILED_STARBOARD
-from seacosim.fmus.medusa_plant.model import MedusaParams, step
-from seacosim import fmu_build
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
+from seacosim import fmu_build, port_tables
 from seacosim.components import COMPONENTS
 from seacosim.fmu_build import build_fmu
 
@@ -59,7 +58,7 @@ def test_plant_alone_in_fmpy_simulate_with_command_csv(tmp_path, fmus, monkeypat
     # reference: the model itself, both thrusters at 40 % until the starboard fails at 50 s
     state, p = (0.0,) * 6, MedusaParams()
     for i in range(1000):
-        state = step(state, 40.0, 40.0, i * 0.1, 0.1, 1, FAILED_STARBOARD, 50.0, 0.0, 0.0, p)
+        state = step(state, 40.0, 40.0, i * 0.1, 0.1, PlantConditions(1, FAILED_STARBOARD, 50.0), p)
     assert data[-1, 1:7] == pytest.approx(state, rel=1e-9, abs=1e-12)
     r = data[:, columns.index("r")]
     assert np.all(r[: 501] == 0.0) and np.all(r[502:] > 0.0)  # straight, then turning
@@ -197,7 +196,9 @@ def test_fmu_state_restore_gives_a_bit_identical_replay(name, fmus):
 
 
 @pytest.mark.parametrize("name", list(COMPONENTS))
-def test_component_readme_lists_every_port(name, fmus):
-    text = (Path(importlib.util.find_spec(f"seacosim.{COMPONENTS[name].module}").origin)).with_name("README.md").read_text()
+def test_component_readme_ports_table_is_the_fmus(name, fmus):
+    text = port_tables.readme(name).read_text()
+    assert port_tables.port_table(port_tables.slave_class(name)) in text, \
+        f"{name}: README ports table is stale (python -m seacosim.port_tables)"
     for variable in read_model_description(str(fmus[name])).modelVariables:
         assert f"| `{variable.name}` |" in text, f"{name} README lacks {variable.name}"

@@ -5,7 +5,8 @@ import pytest
 
 from seacosim.conventions import FAILED_PORT
 from seacosim.orchestration.homing.closed_loop import HomingSetup
-from seacosim.orchestration.homing.runs import law_coefficients, simulate_one
+from seacosim.orchestration.homing.laws import law_coefficients
+from seacosim.orchestration.homing.runs import simulate_one
 from seacosim.orchestration.homing.batch import simulate_batch
 
 

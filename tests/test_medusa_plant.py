@@ -3,15 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from seacosim.fmus.medusa_plant.model import (
-    FAILED_NONE,
-    FAILED_PORT,
-    FAILED_STARBOARD,
-    MedusaParams,
-    applied_commands,
-    derivatives,
-    step,
-)
+from seacosim.conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, applied_commands, derivatives, step
 
 P = MedusaParams()
 REST = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
@@ -20,7 +13,7 @@ REST = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
 def run(a_p, a_s, n, failed=FAILED_NONE, fault_time=0.0, dT=0.1, state=REST, substeps=1):
     states = [state]
     for i in range(n):
-        state = step(state, a_p, a_s, i * dT, dT, substeps, failed, fault_time, 0.0, 0.0, P)
+        state = step(state, a_p, a_s, i * dT, dT, PlantConditions(substeps, failed, fault_time), P)
         states.append(state)
     return np.array(states)
 

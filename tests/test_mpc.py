@@ -17,7 +17,7 @@ def test_plan_respects_bounds_and_beats_constant_commands():
     commands = plan(CHI0W, settings)
     assert commands.shape == (60,)
     assert np.all((-60.0 <= commands) & (commands <= 60.0))
-    args = (10, 0.1, 0.5, 0.0, 0.0, 1, MedusaParams(), PowerParams())
+    args = (settings, MedusaParams(), PowerParams())
     state = np.array(CHI0W)
     best_constant = min(_window_cost(state, np.full(60, level), *args) for level in (20.0, 45.0, 60.0))
     assert _window_cost(state, commands, *args) < best_constant

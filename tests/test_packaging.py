@@ -3,6 +3,7 @@ the checkout, its command run from an empty working directory, with the same res
 checkout and nothing written into the installed package."""
 
 import json
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -24,8 +25,17 @@ def installed(tmp_path_factory):
     environment's third-party packages through a path entry (so that the test does not download
     them again) but not this checkout: pip still checks every dependency the wheel declares."""
     root = tmp_path_factory.mktemp("wheel")
+    # from the files git would ship (tracked or not ignored), so that no build output of the
+    # checkout (setuptools' build/lib, an in-place extension) can slip into the wheel
+    listed = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard", "-z"], cwd=CHECKOUT,
+                            capture_output=True, check=True).stdout.decode().split("\0")
+    source = root / "source"
+    for name in filter(None, listed):
+        if (CHECKOUT / name).is_file():
+            (source / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(CHECKOUT / name, source / name)
     subprocess.run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "-w", str(root / "dist"),
-                    str(CHECKOUT)], check=True, capture_output=True)
+                    str(source)], check=True, capture_output=True)
     wheel = next((root / "dist").glob("seacosim-*.whl"))
     venv = root / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
@@ -42,6 +52,7 @@ def _files(folder):
     return sorted(str(p.relative_to(folder)) for p in folder.rglob("*") if "__pycache__" not in p.parts)
 
 
+@pytest.mark.slow
 def test_installed_wheel_builds_runs_and_validates_from_any_folder(installed, tmp_path, fmu_dir):
     seacosim, package = installed
     assert (package / "orchestration" / "systems" / "medusa_fourier" / "SystemStructure.ssd").is_file()

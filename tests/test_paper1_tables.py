@@ -3,7 +3,7 @@
 import pytest
 
 from seacosim.orchestration.homing.batch import simulate_batch
-from seacosim.orchestration.homing.runs import law_coefficients
+from seacosim.orchestration.homing.laws import law_coefficients
 from seacosim.orchestration.homing.metrics import standardised_costs
 
 from conftest import NOTES_FOURIER, PAPER_SWITCHING

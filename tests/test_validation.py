@@ -10,7 +10,8 @@ import pytest
 from seacosim.fmus.medusa_plant.model import MedusaParams
 from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.closed_loop import HomingSetup
-from seacosim.orchestration.homing.runs import law_coefficients, simulate_one
+from seacosim.orchestration.homing.laws import law_coefficients
+from seacosim.orchestration.homing.runs import simulate_one
 from seacosim.cli import main
 
 THETA = law_coefficients("fourier", 0.05)

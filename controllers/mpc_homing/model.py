@@ -12,7 +12,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
-from ...fmus.medusa_plant.model import MedusaParams, step
+from ...fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
 from ...jit import numba_enabled
 
@@ -28,12 +28,15 @@ class MpcSettings(NamedTuple):
     failed_thruster: int = FAILED_STARBOARD
 
 
-def _window_cost(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power):
+def _window_cost(state, commands, settings, plant, power):
     """(1 - lambda) ISE + lambda E of the working thruster driven by `commands` over the window.
 
     commands[k] is the command of sample k: a number, or a row of m commands for m sequences at
     once (numpy, no numba), which gives m costs."""
     angles = blade_angle_terms(power)
+    failed = settings.failed_thruster
+    conditions = PlantConditions(1, failed, 0.0, 0.0, 0.0)
+    dT = settings.dT
     alive_p = 1.0 * (failed != FAILED_PORT)
     alive_s = 1.0 * (failed != FAILED_STARBOARD)
     ise = 0.0
@@ -43,20 +46,20 @@ def _window_cost(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, p
         a = saturate(commands[k], plant.a_min, plant.a_max)
         a_p = a * alive_p
         a_s = a * alive_s
-        for _ in range(steps_per_sample):
-            dx = s[0] - x_r
-            dy = s[1] - y_r
+        for _ in range(int(round(settings.sample / dT))):
+            dx = s[0] - settings.x_r
+            dy = s[1] - settings.y_r
             ise += (dx * dx + dy * dy) * dT
             energy += vehicle_power(a_p, a_s, s[3], s[5], alive_p, alive_s, power, angles) * dT
-            s = step(s, a_p, a_s, 0.0, dT, 1, failed, 0.0, 0.0, 0.0, plant)
-    return (1.0 - lam) * ise + lam * energy
+            s = step(s, a_p, a_s, 0.0, dT, conditions, plant)
+    return (1.0 - settings.lam) * ise + settings.lam * energy
 
 
-def _numpy_gradient(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power, h):
+def _numpy_gradient(state, commands, settings, plant, power, h):
     """Central differences, the 2 n perturbed sequences stepped side by side by numpy."""
     n = commands.shape[0]
     sequences = commands[:, None] + h * np.hstack([np.eye(n), -np.eye(n)])
-    costs = _window_cost(state, sequences, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)
+    costs = _window_cost(state, sequences, settings, plant, power)
     return (costs[:n] - costs[n:]) / (2 * h)
 
 
@@ -69,15 +72,14 @@ def _compiled():
     cost = numba.njit(cache=False, error_model="numpy")(_window_cost)
 
     @numba.njit(parallel=True, cache=False, error_model="numpy")
-    def gradient(state, commands, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power, h):
+    def gradient(state, commands, settings, plant, power, h):
         grad = np.empty(commands.shape[0])
         for k in numba.prange(commands.shape[0]):
             up = commands.copy()
             down = commands.copy()
             up[k] += h
             down[k] -= h
-            grad[k] = (cost(state, up, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)
-                       - cost(state, down, steps_per_sample, dT, lam, x_r, y_r, failed, plant, power)) / (2 * h)
+            grad[k] = (cost(state, up, settings, plant, power) - cost(state, down, settings, plant, power)) / (2 * h)
         return grad
 
     return cost, gradient
@@ -89,14 +91,14 @@ _COST, _GRADIENT = _compiled()
 def plan(state, settings, start=None, plant=MedusaParams(), power=PowerParams()):
     """The optimal command sequence over the window from `state` (one command per sample)."""
     n = int(round(settings.window / settings.sample))
-    per = int(round(settings.sample / settings.dT))
     state = np.asarray(state, dtype=float)
     # the problem is not convex: start from the warm start and from a constant command (not 0,
     # which is a stationary point of F = K |a| a), keep the best
     starts = [np.full(n, min(plant.a_max, level)) for level in (45.0,)]
     if start is not None:
         starts.append(np.asarray(start, dtype=float))
-    args = (per, settings.dT, settings.lam, settings.x_r, settings.y_r, int(settings.failed_thruster), plant, power)
+    settings = settings._replace(failed_thruster=int(settings.failed_thruster))
+    args = (settings, plant, power)
     best = None
     for x0 in starts:
         scale = max(1.0, _COST(state, x0, *args))  # well-conditioned for L-BFGS-B

@@ -1,7 +1,7 @@
 """MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI 2.0 co-simulation ports."""
 
 from ...conventions import FAILED_NONE, FAILED_PORT, saturate
-from .model import MedusaParams, step
+from .model import MedusaParams, PlantConditions, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
 from ...fmi_slave import INPUT, PARAMETER, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
@@ -42,6 +42,5 @@ class MedusaPlant(Fmi2Slave):
                                      "saturated (logged once)")
         self.x, self.y, self.psi, self.u, self.v, self.r = map(float, step(
             (self.x, self.y, self.psi, self.u, self.v, self.r),
-            self.a_port, self.a_starboard, t, h, self.substeps, self.failed_thruster, self.fault_time,
-            self.current_x, self.current_y, params,
+            self.a_port, self.a_starboard, t, h, self.values_of(PlantConditions), params,
         ))

@@ -19,6 +19,16 @@ from ...parameters import param
 
 
 
+class PlantConditions(NamedTuple):
+    """What a step of the plant needs besides its state, commands and constants."""
+
+    substeps: int = 1  # explicit Euler sub-steps per dT
+    failed_thruster: int = FAILED_NONE  # 0 none, 1 starboard, 2 port
+    fault_time: float = 0.0  # s, from which the failed thruster gives no thrust
+    current_x: float = 0.0  # m/s, constant current along the inertial x axis
+    current_y: float = 0.0  # m/s
+
+
 class MedusaParams(NamedTuple):
     """Vehicle model constants, paper 1 Table 2 (SI units)."""
 
@@ -82,20 +92,21 @@ def applied_commands(a_port, a_starboard, failed_thruster, fault_time, t, p):
 
 
 @jitable
-def step(state, a_port, a_starboard, t, dT, substeps, failed_thruster, fault_time, current_x, current_y, p):
-    """Advance chi by dT with explicit Euler (eq. 18), in `substeps` equal sub-steps.
+def step(state, a_port, a_starboard, t, dT, conditions, p):
+    """Advance chi by dT with explicit Euler (eq. 18), in `conditions.substeps` equal sub-steps.
 
-    The commands are held over the step (zero-order hold, as at an FMI communication point).
-    With both thrusters F = F_p + F_s and tau = L (F_p - F_s) (section 2.1).
+    `conditions` is a PlantConditions, or anything with its fields (a HomingSetup). The commands
+    are held over the step (zero-order hold, as at an FMI communication point). With both
+    thrusters F = F_p + F_s and tau = L (F_p - F_s) (section 2.1).
     """
     x, y, psi, u, v, r = state
-    h = dT / substeps
-    for k in range(substeps):
-        a_p, a_s = applied_commands(a_port, a_starboard, failed_thruster, fault_time, t + k * h, p)
+    h = dT / conditions.substeps
+    for k in range(conditions.substeps):
+        a_p, a_s = applied_commands(a_port, a_starboard, conditions.failed_thruster, conditions.fault_time, t + k * h, p)
         F_p = thrust(a_p, p.K)
         F_s = thrust(a_s, p.K)
         x_dot, y_dot, psi_dot, u_dot, v_dot, r_dot = derivatives(
-            x, y, psi, u, v, r, F_p + F_s, p.L * (F_p - F_s), current_x, current_y, p
+            x, y, psi, u, v, r, F_p + F_s, p.L * (F_p - F_s), conditions.current_x, conditions.current_y, p
         )
         x = x + h * x_dot
         y = y + h * y_dot

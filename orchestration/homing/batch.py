@@ -15,17 +15,14 @@ from functools import lru_cache
 
 import numpy as np
 
-from ...controllers.fourier_homing.model import N_COEFFICIENTS, fourier_law
-from ...controllers.switching_homing.model import SwitchingParams, switching_law
 from ...fmus.medusa_plant.model import MedusaParams
 from ...fmus.thruster_power.model import PowerParams, blade_angle_terms
 from ...jit import numba_enabled
 from .closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
+from .laws import LAWS, homing_law
 
 numba = numba_enabled()
 
-# law name -> (law, number of coefficients)
-LAWS = {"fourier": (fourier_law, N_COEFFICIENTS), "switching": (switching_law, len(SwitchingParams._fields))}
 BLOCK = 64
 
 
@@ -113,15 +110,14 @@ def simulate_batch(law, ic, coeffs, setup=HomingSetup(), plant=MedusaParams(), p
     'fourier', (a0, da, dpsi) for 'switching'); either is broadcast against the other.
     Index columns as in `closed_loop.make_simulator`; `metrics.reach_times` turns them into seconds.
     """
-    if law not in LAWS:
-        raise ValueError(f"law must be one of {sorted(LAWS)}, got {law!r}")
+    homing_law(law)
     validate_setup(setup, plant)
     ic = validate_initial_state(np.atleast_2d(ic))
     coeffs = np.atleast_2d(np.asarray(coeffs, dtype=float))
     if not np.all(np.isfinite(coeffs)):
         raise ValueError("law coefficients must be finite")
-    if coeffs.shape[1] != LAWS[law][1]:
-        raise ValueError(f"the {law} law takes {LAWS[law][1]} coefficients, got {coeffs.shape[1]}")
+    if coeffs.shape[1] != LAWS[law].n_coefficients:
+        raise ValueError(f"the {law} law takes {LAWS[law].n_coefficients} coefficients, got {coeffs.shape[1]}")
     n = max(ic.shape[0], coeffs.shape[0])
     out = np.empty((-(-n // BLOCK), 4, BLOCK))
     compiled_kernel(law, int(setup.substeps))(

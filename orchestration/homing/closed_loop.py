@@ -129,19 +129,7 @@ def make_loop_stages(law, jit=identity):
 
     @jit
     def advance(i, state, a_port, a_stbd, setup, plant):
-        return step(
-            state,
-            a_port,
-            a_stbd,
-            i * setup.dT,
-            setup.dT,
-            setup.substeps,
-            setup.failed_thruster,
-            setup.fault_time,
-            setup.current_x,
-            setup.current_y,
-            plant,
-        )
+        return step(state, a_port, a_stbd, i * setup.dT, setup.dT, setup, plant)  # setup has PlantConditions' fields
 
     return control, account, advance
 

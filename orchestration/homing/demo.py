@@ -12,7 +12,8 @@ from ...fmu_build import build_fmu
 from ..cosim import DEFAULT_FMUS
 from .batch import simulate_batch
 from .closed_loop import TRAJECTORY_COLUMNS, HomingSetup
-from .runs import CHI0_WORST, law_coefficients, simulate_one, summary
+from .laws import law_coefficients
+from .runs import CHI0_WORST, simulate_one, summary
 from .metrics import standardised_costs
 from .plots import plot_homing
 from .results import run_homing_system

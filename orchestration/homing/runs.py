@@ -3,9 +3,6 @@ condition, and what comes out (costs, times to reach, the trajectory)."""
 
 import numpy as np
 
-from ...controllers.fourier_homing.coefficients import TABLE_B8, theta_for_lambda
-from ...controllers.fourier_homing.model import fourier_law
-from ...controllers.switching_homing.model import SwitchingParams, switching_law
 from ...fmus.medusa_plant.model import MedusaParams
 from ...fmus.thruster_power.model import PowerParams
 from .closed_loop import (
@@ -15,24 +12,13 @@ from .closed_loop import (
     validate_initial_state,
     validate_setup,
 )
+from .laws import homing_law
 from .metrics import reach_times, total_cost
 
 # paper 1, section 4.1: the worst initial condition for lambda = 0.05
 CHI0_WORST = (70.26, 70.26, 5.14, 0.0, 0.0, 0.0)
 # paper 1, section 4.4.2: v_f, the average speed under the reference law (m/s)
 V_F = 0.0662
-REFERENCE_LAWS = {"fourier": fourier_law, "switching": switching_law}
-
-
-def law_coefficients(law, lam=None, table=TABLE_B8, switching=SwitchingParams()):
-    """The coefficient vector of a named law: Table B.8's theta for lambda, or (a0, da, dpsi)."""
-    if law == "fourier":
-        if lam is None:
-            raise ValueError("lambda is required for the fourier law")
-        return theta_for_lambda(lam, table)
-    if law == "switching":
-        return np.array(switching, dtype=float)
-    raise ValueError(f"law must be 'fourier' or 'switching', got {law!r}")
 
 
 def parse_initial_condition(text):
@@ -60,9 +46,7 @@ def simulate_one(law, ic, coeffs, setup=HomingSetup(), plant=MedusaParams(), pow
 
 
 def _simulator(law):
-    if law not in REFERENCE_LAWS:
-        raise ValueError(f"law must be one of {sorted(REFERENCE_LAWS)}, got {law!r}")
-    return make_simulator(REFERENCE_LAWS[law])
+    return make_simulator(homing_law(law).function)
 
 
 def summary(costs, setup, lam=None):

@@ -9,7 +9,8 @@ from pathlib import Path
 import numpy as np
 
 from ...controllers.fourier_homing.coefficients import TABLE_B8, load_table
-from .runs import CHI0_WORST, law_coefficients, simulate_one
+from .laws import law_coefficients
+from .runs import CHI0_WORST, simulate_one
 from .metrics import standardised_costs
 
 

@@ -1,1 +1,0 @@
-"""Homing controllers: each folder holds one control law (model.py) and its FMU."""

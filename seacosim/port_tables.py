@@ -1,0 +1,50 @@
+"""The ports table of each component README, generated from the FMU's port declarations (the
+one place they are written): `python -m seacosim.port_tables` rewrites the tables (a developer's
+tool: the READMEs are tracked files); a test holds each README to its FMU."""
+
+import importlib
+import re
+from pathlib import Path
+
+from .components import COMPONENTS
+
+HEADER = "| port | kind | unit | start | range | description |\n|---|---|---|---|---|---|\n"
+_TABLE = re.compile(re.escape(HEADER) + r"(?:\|.*\|\n)*")
+
+
+def _number(value, integer):
+    return "" if value is None else str(int(value)) if integer else repr(float(value))
+
+
+def port_table(slave_class):
+    rows = []
+    for port in slave_class.ports:
+        kind = port.kind + (f" (feedthrough: {', '.join(port.depends_on)})" if port.depends_on else "")
+        start = "" if port.kind == "output" else repr(port.start) if port.text else \
+            str(int(port.start)) if port.integer else f"{port.start:g}"
+        bounds = "" if port.min is None and port.max is None else \
+            f"[{_number(port.min, port.integer)}, {_number(port.max, port.integer)}]"
+        rows.append(f"| `{port.name}` | {kind} | {port.unit or '-'} | {start} | {bounds} | {port.description} |\n")
+    return HEADER + "".join(rows)
+
+
+def slave_class(name):
+    return getattr(importlib.import_module(f"seacosim.{COMPONENTS[name].module}"), name)
+
+
+def readme(name):
+    return Path(importlib.import_module(f"seacosim.{COMPONENTS[name].module}").__file__).with_name("README.md")
+
+
+def rewrite(name):
+    path = readme(name)
+    text, count = _TABLE.subn(lambda _: port_table(slave_class(name)), path.read_text(), count=1)
+    if count != 1:
+        raise ValueError(f"{path} has no ports table to rewrite")
+    path.write_text(text)
+
+
+if __name__ == "__main__":
+    for component in COMPONENTS:
+        rewrite(component)
+        print(f"rewrote {readme(component)}")
