@@ -9,14 +9,14 @@ modelDescription.xml (units, ranges), and guards the FMI calls:
   master sees a non-OK status, the host process is not harmed);
 - a doStep with a non-positive step size is refused with an error, and one that would leave a
   non-finite output is undone (the state stays that of the last good communication point);
-- pythonfmu turns a refused doStep into fmi2Discard (a Python exception would be fmi2Fatal);
-  the log message carries status fmi2Error;
+- the FMU's binary (`native/fmi2_python.c`) turns a refused doStep into fmi2Discard and a
+  Python exception into fmi2Error; the log message of a refusal carries status fmi2Error;
 - `warn_once` logs a warning the first time, for conditions such as a saturated command;
 - get/set FMU state covers every port value and the attributes listed in `hidden_state`, so
   a replay after a restore is bit-identical.
 
-pythonfmu finds the slave class with the pattern "class Name(Fmi2Slave):", so a wrapper
-imports this class under the name Fmi2Slave.
+pythonfmu's builder finds the slave class with the pattern "class Name(Fmi2Slave):", so a
+wrapper imports this class under the name Fmi2Slave.
 
 Inside an FMU the component's modules are imported once per process, from the folder of the
 first instance; a host may delete that folder and instantiate again from a fresh one. So data
