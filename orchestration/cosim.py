@@ -1,24 +1,54 @@
 """Co-simulation runs as the command line asks for them: a system (shipped name, folder or .ssp),
-overrides, an algorithm, a result CSV."""
+overrides, an algorithm, a scenario, a result CSV."""
 
+import csv
+from dataclasses import dataclass
 from pathlib import Path
 
 from .master import GAUSS_SEIDEL, run
+from .scenario import ScenarioRun, check_scenario, load_scenario
 from .shipped import resolve_system
 from .system import apply_overrides, open_system
 
 DEFAULT_FMUS = Path("build") / "fmus"  # where `seacosim build` writes, in the working directory
 
 
+@dataclass
+class RunResult:
+    system: object
+    columns: list
+    rows: list
+    events: list  # the scenario events applied: dicts of time, component, variable, action, value
+
+
 def run_system(system_path, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, output=None, step_size=None,
-               fmu_dir=DEFAULT_FMUS):
-    """Check and run a system; returns (system, columns, rows). An archive's extraction folder is
-    removed before this returns, whether the run succeeded or not."""
+               fmu_dir=DEFAULT_FMUS, scenario=None):
+    """Check and run a system, with the component events of a scenario file; returns a RunResult.
+    An archive's extraction folder is removed before this returns, whether the run succeeded or
+    not. With `output`, the events applied also go to <output>.events.csv."""
     with open_system(resolve_system(system_path), fmu_dir) as system:
         apply_overrides(system, sets)
+        events = None
+        if scenario is not None:
+            loaded = load_scenario(scenario)
+            stop = stop_time if stop_time is not None else system.stop_time
+            check_scenario(loaded, system, system.start_time, stop if stop is not None else float("inf"))
+            events = ScenarioRun(loaded)
         for warning in system.warnings:
             print(f"warning: {warning}")
         if output:
             Path(output).parent.mkdir(parents=True, exist_ok=True)
-        columns, rows = run(system, algorithm, stop_time=stop_time, step_size=step_size, output=output)
-    return system, columns, rows
+        try:
+            columns, rows = run(system, algorithm, stop_time=stop_time, step_size=step_size, output=output,
+                                scenario=events)
+        finally:
+            if output and events is not None:
+                write_events(Path(output).with_suffix(".events.csv"), events.log)
+    return RunResult(system, columns, rows, events.log if events is not None else [])
+
+
+def write_events(path, log):
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["time", "component", "variable", "action", "value"])
+        writer.writeheader()
+        writer.writerows(log)

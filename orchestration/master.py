@@ -168,10 +168,12 @@ def resolution_order(system):
     return order
 
 
-def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=None):
+def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=None, scenario=None):
     """Run the system; returns (column names, rows). With `output`, the rows also go to a CSV
     in the FMI cross-check format (time first, quoted names), flushed as they come, so a run
-    that fails midway leaves its results up to the failure."""
+    that fails midway leaves its results up to the failure. With `scenario` (a
+    `scenario.ScenarioRun`), each component's inputs and tunable parameters at each step are
+    what the scenario makes of them; its log lists the events applied."""
     if algorithm not in (GAUSS_SEIDEL, JACOBI):
         raise SystemFileError(f"algorithm must be {GAUSS_SEIDEL} or {JACOBI}, got {algorithm!r}")
     start = system.start_time
@@ -215,9 +217,12 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
                 outputs[name] = _call(instances[name], t, instances[name].get_outputs)
             for name in order:
                 inst = instances[name]
-                links = inputs_of[name]
-                if links:
-                    _call(inst, t, inst.set, [c.input for c in links], [outputs[c.source][c.output] for c in links])
+                names = [c.input for c in inputs_of[name]]
+                values = [outputs[c.source][c.output] for c in inputs_of[name]]
+                if scenario is not None:
+                    names, values = scenario.values_for(name, t, names, values)
+                if names:
+                    _call(inst, t, inst.set, names, values)
                 if algorithm == GAUSS_SEIDEL and name in read_after:
                     outputs[name] = _call(inst, t, inst.get_outputs)
             row = [t] + [outputs[name][v.name] for name in order for v in instances[name].outputs]

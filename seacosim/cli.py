@@ -201,9 +201,15 @@ def cmd_run(args):
 
     result = run_homing_system(args.system, args.set, args.plot, args.R_f, algorithm=args.algorithm,
                                stop_time=args.stop_time, output=args.output, step_size=args.step_size,
-                               fmu_dir=args.fmus)
-    print(json.dumps(result) if args.json else "\n".join(f"  {k:8s} {'never' if v is None and k.startswith('t_') else v}"
-                                                 for k, v in result.items()))
+                               fmu_dir=args.fmus, scenario=args.scenario)
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    for event in result.pop("events", []):
+        print(f"  event at t = {event['time']:g} s: {event['action']} {event['component']}.{event['variable']}"
+              + ("" if event["value"] is None else f" = {event['value']:g}"))
+    for key, value in result.items():
+        print(f"  {key:8s} {'never' if value is None and key.startswith('t_') else value}")
     return 0
 
 
@@ -287,6 +293,7 @@ def build_parser():
     run.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     run.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    run.add_argument("--scenario", help="scenario file (YAML or JSON): time-stamped events, see the README")
     run.set_defaults(func=cmd_run)
     return parser
 

@@ -52,6 +52,7 @@ class Port(NamedTuple):
     integer: bool = False
     text: bool = False  # a String parameter (a file name, say)
     depends_on: tuple = ()  # an output's direct feedthrough: the inputs it depends on at the same instant
+    tunable: bool = False  # a parameter that may change between steps (scenario events)
 
 
 def parameter_ports(params_type, names=None):
@@ -93,9 +94,10 @@ class CheckedSlave(Fmi2Slave):
                 getter=lambda: self.output(port.name),
             )
         causality = Fmi2Causality.input if port.kind == INPUT else Fmi2Causality.parameter
-        variability = Fmi2Variability.fixed if port.kind == PARAMETER else (
-            Fmi2Variability.discrete if port.integer or port.text else Fmi2Variability.continuous
-        )
+        if port.kind == PARAMETER:
+            variability = Fmi2Variability.tunable if port.tunable else Fmi2Variability.fixed
+        else:
+            variability = Fmi2Variability.discrete if port.integer or port.text else Fmi2Variability.continuous
         return kind(
             port.name,
             causality=causality,

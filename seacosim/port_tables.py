@@ -19,7 +19,8 @@ def _number(value, integer):
 def port_table(slave_class):
     rows = []
     for port in slave_class.ports:
-        kind = port.kind + (f" (feedthrough: {', '.join(port.depends_on)})" if port.depends_on else "")
+        kind = port.kind + (" (tunable)" if port.tunable else "") + \
+            (f" (feedthrough: {', '.join(port.depends_on)})" if port.depends_on else "")
         start = "" if port.kind == "output" else repr(port.start) if port.text else \
             str(int(port.start)) if port.integer else f"{port.start:g}"
         bounds = "" if port.min is None and port.max is None else \

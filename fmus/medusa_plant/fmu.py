@@ -21,9 +21,10 @@ class MedusaPlant(Fmi2Slave):
         Port("u0", PARAMETER, "m/s", "initial surge speed"),
         Port("v0", PARAMETER, "m/s", "initial sway speed"),
         Port("r0", PARAMETER, "rad/s", "initial yaw rate"),
-        Port("failed_thruster", PARAMETER, "", "failed stern thruster: 0 none, 1 starboard, 2 port", 1,
-             min=FAILED_NONE, max=FAILED_PORT, integer=True),
-        Port("fault_time", PARAMETER, "s", "time from which the failed thruster produces no thrust"),
+        Port("failed_thruster", PARAMETER, "", "failed stern thruster: 0 none, 1 starboard, 2 port (tunable)", 1,
+             min=FAILED_NONE, max=FAILED_PORT, integer=True, tunable=True),
+        Port("fault_time", PARAMETER, "s", "time from which the failed thruster produces no thrust (tunable)",
+             tunable=True),
         Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1, integer=True),
     ) + parameter_ports(MedusaParams)
 
