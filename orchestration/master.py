@@ -168,12 +168,16 @@ def resolution_order(system):
     return order
 
 
-def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=None, scenario=None):
+def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=None, scenario=None, pacer=None,
+        instance_factory=None):
     """Run the system; returns (column names, rows). With `output`, the rows also go to a CSV
     in the FMI cross-check format (time first, quoted names), flushed as they come, so a run
     that fails midway leaves its results up to the failure. With `scenario` (a
     `scenario.ScenarioRun`), each component's inputs and tunable parameters at each step are
-    what the scenario makes of them; its log lists the events applied."""
+    what the scenario makes of them; its log lists the events applied. With `pacer`
+    (`realtime.Pacer`), each step starts when the pacer says; `instance_factory(component)`
+    makes the instance of each component (default: an FMU `Instance`; a HIL run gives remote
+    components a `remote.RemoteInstance`)."""
     if algorithm not in (GAUSS_SEIDEL, JACOBI):
         raise SystemFileError(f"algorithm must be {GAUSS_SEIDEL} or {JACOBI}, got {algorithm!r}")
     start = system.start_time
@@ -197,7 +201,7 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
     writer = file = None
     try:
         for name in order:
-            instances[name] = Instance(system.components[name])
+            instances[name] = (instance_factory or Instance)(system.components[name])
         columns = ["time"] + [f"{name}.{v.name}" for name in order for v in instances[name].outputs]
         if output is not None:
             file = open(output, "w", newline="")
@@ -213,6 +217,8 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
         outputs = {}
         for i in range(n_steps + 1):
             t = start + i * h
+            if pacer is not None:
+                pacer.wait(i)
             for name in order if algorithm == JACOBI else read_first:
                 outputs[name] = _call(instances[name], t, instances[name].get_outputs)
             for name in order:

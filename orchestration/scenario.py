@@ -20,6 +20,7 @@ every refusal names the file, the line and the item:
         reorder: 0.0             # probability that a packet is held back behind the next one
         outage: [100, 160]       # simulation times between which no packet goes through
         hold: 1.0                # s of simulation time the last value is held when late
+        deadline: 0.005          # s of wall time an answer may take (default: a period, >= 5 ms)
         failsafe: {a_port: 0}    # then these outputs (default 0 for every output)
 
 An event is applied at the first communication point at or after its time, before the step
@@ -36,7 +37,7 @@ from .system import SystemFileError
 VERSION = 1
 ACTIONS = ("set", "override", "bias", "noise", "release")
 LINK_FAULTS = ("drop", "delay", "jitter", "duplicate", "reorder")
-LINK_KEYS = LINK_FAULTS + ("outage", "hold", "failsafe")
+LINK_KEYS = LINK_FAULTS + ("outage", "hold", "deadline", "failsafe")
 _EPS = 1e-9
 
 
@@ -61,6 +62,7 @@ class Link:
     reorder: float = 0.0
     outage: tuple = None
     hold: float = 1.0
+    deadline: float = None
     failsafe: dict = field(default_factory=dict)
 
 
@@ -162,7 +164,7 @@ def _link(path, line, settings):
     for key in ("drop", "duplicate", "reorder"):
         if key in settings:
             setattr(link, key, _number(path, line, key, settings[key], 0.0, 1.0))
-    for key in ("delay", "jitter", "hold"):
+    for key in ("delay", "jitter", "hold", "deadline"):
         if key in settings:
             setattr(link, key, _number(path, line, key, settings[key], 0.0))
     if "outage" in settings:

@@ -213,6 +213,34 @@ def cmd_run(args):
     return 0
 
 
+def cmd_hil(args):
+    from .orchestration.hil import run_hil
+
+    _, _, report = run_hil(args.system, args.remote, args.real_time_factor, args.scenario, args.output,
+                           args.stop_time, args.set, args.fmus, args.port_map, args.deadline)
+    if args.json:
+        print(json.dumps(report))
+        return 0
+    late = report["lateness_ms"]
+    print(f"  real-time factor {report['real_time_factor']:.4f} (target {report['real_time_factor_target']:g}), "
+          f"{report['steps']} steps, step-start lateness p50 {late['p50']:.3f} ms, p99 {late['p99']:.3f} ms, "
+          f"max {late['max']:.3f} ms, {report['overruns']} overruns")
+    for name, link in report["links"].items():
+        print(f"  link {name}: sent {link['sent']}, received {link['received']}, late {link['late']}, "
+              f"lost {link['lost']}, malformed {link['malformed']}, held steps {link['held_steps']}, "
+              f"fail-safe steps {link['failsafe_steps']}")
+    for event in report["events"]:
+        print(f"  event at t = {event['time']:g} s: {event['action']} {event['component']}.{event['variable']}")
+    return 0
+
+
+def cmd_serve(args):
+    from .orchestration.serve import serve
+
+    serve(args.target, args.listen, args.fmus, args.port_map)
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog="seacosim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -295,6 +323,29 @@ def build_parser():
     run.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     run.add_argument("--scenario", help="scenario file (YAML or JSON): time-stamped events, see the README")
     run.set_defaults(func=cmd_run)
+
+    hil = sub.add_parser("hil", help="run a system paced to the wall clock, components remote over UDP")
+    hil.add_argument("system", help="system file or folder, or the name of a shipped system")
+    hil.add_argument("--real-time-factor", type=float, default=1.0, help="K: 1 real time, K > 1 faster (default 1)")
+    hil.add_argument("--remote", action="append", default=[], metavar="COMPONENT=udp://HOST:PORT",
+                     help="exchange this component's inputs and outputs with an endpoint (repeatable)")
+    hil.add_argument("--scenario", help="scenario file: component events and the links' network faults")
+    hil.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE")
+    hil.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
+    hil.add_argument("--output", help="result CSV (FMI cross-check format)")
+    hil.add_argument("--port-map", help="write the remote components' port maps (JSON) here")
+    hil.add_argument("--deadline", type=float, help="s of wall time a remote answer may take before the last "
+                                                    "value is held (default: one step period, at least 5 ms)")
+    hil.add_argument("--json", action="store_true", help="print the report as one JSON object")
+    hil.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    hil.set_defaults(func=cmd_hil)
+
+    srv = sub.add_parser("serve", help="host an FMU as a remote component (the other side of hil --remote)")
+    srv.add_argument("target", help="an .fmu, or SYSTEM.COMPONENT (its parameters from the system)")
+    srv.add_argument("--listen", default="udp://127.0.0.1:0", help="udp://HOST:PORT (port 0: a free one, printed)")
+    srv.add_argument("--port-map", help="write the component's port map (JSON) here")
+    srv.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    srv.set_defaults(func=cmd_serve)
     return parser
 
 

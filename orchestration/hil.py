@@ -1,0 +1,83 @@
+"""HIL-style runs (`seacosim hil`): the master paced to the wall clock, any component remote
+over UDP, a scenario's component events and network faults, and a report of what was reached.
+The master algorithm is Jacobi: a remote component's outputs of step i answer its inputs of
+step i - 1."""
+
+import json
+from pathlib import Path
+
+from . import wire
+from .cosim import DEFAULT_FMUS, write_events
+from .master import JACOBI, Instance, run
+from .realtime import Pacer
+from .remote import RemoteInstance
+from .scenario import Link, ScenarioRun, check_scenario, load_scenario
+from .shipped import resolve_system
+from .system import SystemFileError, apply_overrides, open_system
+
+MIN_DEADLINE = 0.005  # s: an answer on loopback takes well under a millisecond
+
+
+def parse_remotes(assignments):
+    """{component: (host, port)} of COMPONENT=udp://HOST:PORT arguments."""
+    remotes = {}
+    for assignment in assignments:
+        name, sep, address = assignment.partition("=")
+        if not sep or not name:
+            raise SystemFileError(f"--remote {assignment!r}: expected COMPONENT=udp://HOST:PORT")
+        try:
+            remotes[name] = wire.parse_address(address)
+        except ValueError as error:
+            raise SystemFileError(f"--remote {assignment!r}: {error}") from None
+    return remotes
+
+
+def run_hil(system_path, remotes=(), factor=1.0, scenario=None, output=None, stop_time=None, sets=(),
+            fmu_dir=DEFAULT_FMUS, port_map=None, deadline=None):
+    """Run a system paced at `factor` times real time; returns (columns, rows, report). A remote
+    answer later than `deadline` s of wall time after its request is held (default: the
+    scenario link's deadline, else one communication period, at least 5 ms)."""
+    remotes = parse_remotes(remotes)
+    with open_system(resolve_system(system_path), fmu_dir) as system:
+        for name in remotes:
+            if name not in system.components:
+                raise SystemFileError(f"--remote {name}: system {system.name} has no component {name!r}")
+        for assignment in sets:
+            if assignment.partition(".")[0] in remotes:
+                raise SystemFileError(f"--set {assignment!r}: {assignment.partition('.')[0]} is remote; its "
+                                      "parameters are set where it is served")
+        apply_overrides(system, sets)
+        loaded = load_scenario(scenario) if scenario else None
+        stop = stop_time if stop_time is not None else system.stop_time
+        if loaded is not None:
+            check_scenario(loaded, system, system.start_time, stop, remote=set(remotes))
+        if port_map:
+            Path(port_map).write_text(json.dumps({name: wire.port_map(system.components[name].model, name)
+                                                  for name in remotes}, indent=2) + "\n")
+        pacer = Pacer(factor, system.step_size)
+        links = loaded.links if loaded is not None else {}
+        remote_instances = {}
+
+        def instance(component):
+            if component.name not in remotes:
+                return Instance(component)
+            link = links.get(component.name, Link())
+            wait = deadline if deadline is not None else link.deadline if link.deadline is not None else \
+                max(pacer.period, MIN_DEADLINE)
+            remote_instances[component.name] = RemoteInstance(component, remotes[component.name], link,
+                                                              seed=loaded.seed if loaded else 0, deadline=wait)
+            return remote_instances[component.name]
+
+        events = ScenarioRun(loaded) if loaded is not None else None
+        if output:
+            Path(output).parent.mkdir(parents=True, exist_ok=True)
+        try:
+            columns, rows = run(system, JACOBI, stop_time=stop_time, output=output, scenario=events, pacer=pacer,
+                                instance_factory=instance)
+        finally:
+            if output and events is not None:
+                write_events(Path(output).with_suffix(".events.csv"), events.log)
+    report = pacer.report(len(rows))
+    report["links"] = {name: inst.report() for name, inst in remote_instances.items()}
+    report["events"] = events.log if events is not None else []
+    return columns, rows, report

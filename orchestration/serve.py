@@ -1,0 +1,125 @@
+"""An FMU served as a remote component (`seacosim serve`): the other side of `hil --remote`.
+
+It answers the master's packets (`wire.py`): INIT starts a fresh instance (the component's
+parameters from its system, if it came from one) and answers the outputs at the start time;
+each INPUTS packet sets the inputs, steps, and answers the outputs after the step. A packet
+that is malformed, or older than the last one answered, is counted and ignored; a lost one
+just means that the next step starts from the time the next packet carries.
+"""
+
+import json
+import socket
+from contextlib import contextmanager
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from . import wire
+from .master import Instance
+from .shipped import resolve_system
+from .system import Component, SystemFileError, open_system
+
+
+@contextmanager
+def served_component(target, fmu_dir=None):
+    """The Component named by FMU.fmu or SYSTEM.COMPONENT (a shipped name, folder or .ssp)."""
+    if target.endswith(".fmu"):
+        if not Path(target).is_file():
+            raise SystemFileError(f"FMU file not found: {target}")
+        yield Component(Path(target).stem, Path(target), {}, read_model_description(target))
+        return
+    system_name, dot, name = target.rpartition(".")
+    if not dot:
+        raise SystemFileError(f"{target!r} is neither an .fmu nor SYSTEM.COMPONENT")
+    with open_system(resolve_system(system_name), fmu_dir) as system:
+        if name not in system.components:
+            raise SystemFileError(f"system {system.name} has no component {name!r}; it has "
+                                  f"{', '.join(system.components)}")
+        yield system.components[name]
+
+
+class Endpoint:
+    """One served component on one UDP socket."""
+
+    def __init__(self, component, address):
+        self.component = component
+        self.map = wire.port_map(component.model, component.name)
+        self.counts = {wire.INIT: 0, wire.INPUTS: len(self.map["inputs"]), wire.BYE: 0}
+        self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.socket.bind(address)
+        self.instance, self.last = None, -1
+        self.stats = {"received": 0, "answered": 0, "malformed": 0, "stale": 0, "runs": 0}
+
+    @property
+    def address(self):
+        host, port = self.socket.getsockname()
+        return f"udp://{host}:{port}"
+
+    def serve_forever(self):
+        while True:
+            self.handle(*self.socket.recvfrom(65536))
+
+    def handle(self, packet, sender):
+        self.stats["received"] += 1
+        try:
+            kind, sequence, time, step, values = wire.decode(packet, self.counts)
+        except wire.Malformed:
+            self.stats["malformed"] += 1
+            return
+        try:
+            if kind == wire.INIT:
+                self._start(time)
+                self.last = 0
+            elif kind == wire.BYE:
+                self._stop()
+                return
+            elif self.instance is None or sequence <= self.last:
+                self.stats["stale"] += 1
+                return
+            else:
+                self.instance.set(self.map["inputs"], values)
+                self.instance.fmu.doStep(currentCommunicationPoint=time, communicationStepSize=step)
+                self.last, time = sequence, time + step
+            outputs = self.instance.get_outputs()
+        except Exception as error:  # fmpy's FMICallException: no answer, the master's watchdog acts
+            print(f"{self.component.name}: {error}", flush=True)
+            return
+        self.socket.sendto(wire.encode(wire.OUTPUTS, sequence, time, 0.0,
+                                       [float(outputs[name]) for name in self.map["outputs"]]), sender)
+        self.stats["answered"] += 1
+
+    def _start(self, time):
+        self._stop()
+        self.instance = Instance(self.component)
+        fmu = self.instance.fmu
+        fmu.setupExperiment(startTime=time)
+        fmu.enterInitializationMode()
+        if self.component.parameters:
+            self.instance.set(list(self.component.parameters), list(self.component.parameters.values()))
+        fmu.exitInitializationMode()
+        self.stats["runs"] += 1
+
+    def _stop(self):
+        if self.instance is not None:
+            self.instance.free()
+            self.instance = None
+
+    def close(self):
+        self._stop()
+        self.socket.close()
+
+
+def serve(target, listen, fmu_dir=None, port_map=None):
+    """Serve until interrupted; prints the address it listens on (port 0: a free one)."""
+    address = wire.parse_address(listen)
+    with served_component(target, fmu_dir) as component:
+        endpoint = Endpoint(component, address)
+        if port_map:
+            Path(port_map).write_text(json.dumps(endpoint.map, indent=2) + "\n")
+        print(f"serving {component.name} ({component.fmu.name}) on {endpoint.address}", flush=True)
+        try:
+            endpoint.serve_forever()
+        except KeyboardInterrupt:
+            pass
+        finally:
+            endpoint.close()

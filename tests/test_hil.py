@@ -1,0 +1,142 @@
+"""HIL-style runs on loopback: a controller served in another process, paced to the wall clock,
+equal to the in-process Jacobi run; packet drops held for exactly one step each; a dead
+endpoint met by the fail-safe; bad addresses refused before the run."""
+
+import json
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from seacosim.cli import main
+from seacosim.orchestration.hil import run_hil
+from seacosim.orchestration.homing.results import homing_metrics
+from seacosim.orchestration.master import JACOBI, run
+from seacosim.orchestration.shipped import SYSTEMS
+from seacosim.orchestration.system import SystemFileError, load_system
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+class Served:
+    """`seacosim serve` (or another endpoint command) in its own process, on a free loopback port."""
+
+    def __init__(self, command):
+        self.process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        line = self.process.stdout.readline()
+        assert " on udp://" in line, line + self.process.stdout.read()
+        self.address = line.strip().rsplit(" ", 1)[-1]
+
+    def kill(self):
+        self.process.kill()
+        self.process.wait(timeout=10)
+
+
+@pytest.fixture
+def controller(fmu_dir):
+    served = Served([sys.executable, "-m", "seacosim.cli", "serve", "medusa_fourier.Controller", "--fmus", str(fmu_dir),
+                     "--listen", "udp://127.0.0.1:0"])
+    yield served
+    served.kill()
+
+
+def scenario(tmp_path, text):
+    path = tmp_path / "scenario.yaml"
+    path.write_text(text)
+    return str(path)
+
+
+def test_served_controller_at_50_times_real_time_equals_the_jacobi_run(controller, fmu_dir, tmp_path):
+    # a generous deadline: on a loaded machine a late answer then delays the step instead of being held
+    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=50.0,
+                                    stop_time=200.0, fmu_dir=fmu_dir, port_map=tmp_path / "ports.json", deadline=0.5)
+    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), JACOBI,
+                                                stop_time=200.0)[1])
+    assert ours.shape == theirs.shape == (2001, len(columns))
+    assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
+    link = report["links"]["Controller"]
+    assert (link["held_steps"], link["failsafe_steps"], link["lost"], link["malformed"]) == (0, 0, 0, 0)
+    assert link["sent"] == link["received"] == 2001
+    assert report["real_time_factor"] == pytest.approx(50.0, rel=0.1)
+    assert json.loads((tmp_path / "ports.json").read_text())["Controller"] == {
+        "version": 1, "component": "Controller", "inputs": ["x", "y", "psi"], "outputs": ["a_port", "a_starboard"]}
+
+
+@pytest.mark.slow
+def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(controller, fmu_dir, tmp_path):
+    faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.01}\n")
+    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=200.0,
+                                    scenario=faults, stop_time=1300.0, fmu_dir=fmu_dir)
+    link = report["links"]["Controller"]
+    assert len(rows) == 13001
+    assert 1100 < link["dropped"] < 1500  # 10 % of 13000
+    assert link["held_steps"] == link["dropped"] and link["failsafe_steps"] == 0 and link["late"] == 0
+    system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
+    dropped = homing_metrics(columns, rows, system)
+    clean = homing_metrics(*run(system, JACOBI, stop_time=1300.0), system)
+    print(f"\ntimes to reach R_f = 5 m, first entry / entry to stay: with 10 % drop {dropped['t_first']} / "
+          f"{dropped['t_stay']} s, without {clean['t_first']} / {clean['t_stay']} s")
+    assert dropped["t_first"] is not None and dropped["t_stay"] is not None
+
+
+def test_killed_controller_meets_the_fail_safe_and_the_plant_runs_on(controller, fmu_dir, tmp_path):
+    output = tmp_path / "run.csv"
+    threading.Timer(1.0, controller.kill).start()  # at about t = 50 s of the 100 s run
+    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=50.0,
+                                    stop_time=100.0, fmu_dir=fmu_dir, output=output, deadline=0.05)
+    transitions = report["links"]["Controller"]["transitions"]
+    assert [t["state"] for t in transitions] == ["hold", "failsafe"]
+    hold, failsafe = (t["time"] for t in transitions)
+    assert 20.0 < hold < 90.0 and failsafe - hold == pytest.approx(1.0, abs=0.15)  # within the 1 s hold time
+    data = np.array(rows)
+    after = data[:, 0] >= failsafe - 1e-9
+    assert np.all(data[after, columns.index("Controller.a_port")] == 0.0)  # no thrust: the fail-safe
+    assert np.all(np.diff(data[after, columns.index("Plant.u")]) < 0.0)  # the plant runs on, slowing down
+    assert len(output.read_text().splitlines()) == 1 + 1001  # the CSV is complete
+
+
+def test_reference_endpoint_in_plain_python_runs_as_the_controller(fmu_dir, tmp_path):
+    client = Served([sys.executable, str(EXAMPLES / "udp_endpoint.py"), "127.0.0.1", "0"])
+    try:
+        columns, rows, report = run_hil("medusa_fourier", [f"Controller={client.address}"], factor=100.0,
+                                        stop_time=300.0, fmu_dir=fmu_dir, deadline=0.5)
+    finally:
+        client.kill()
+    link = report["links"]["Controller"]
+    assert link["received"] == 3001 and link["held_steps"] == 0
+    sys.path.insert(0, str(EXAMPLES))
+    from udp_endpoint import law
+
+    data = np.array(rows)
+    x, y, psi, a = (data[:, columns.index(name)] for name in ("Plant.x", "Plant.y", "Plant.psi", "Controller.a_port"))
+    # its command of t_i is its law of the plant outputs of t_(i-1): one step late, as in Jacobi
+    assert np.array_equal(a[1:], [law(*s)[0] for s in zip(x[:-1], y[:-1], psi[:-1])])
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--remote", "Controller=tcp://127.0.0.1:1"], "--remote 'Controller=tcp://127.0.0.1:1': address"),
+    (["--remote", "Controller=udp://127.0.0.1:99999"], "is not udp://HOST:PORT"),
+    (["--remote", "Pilot=udp://127.0.0.1:4000"], "system medusa_fourier has no component 'Pilot'"),
+    (["--remote", "Controller"], "expected COMPONENT=udp://HOST:PORT"),
+    (["--remote", "Controller=udp://127.0.0.1:4000", "--set", "Controller.lambda=0.5"], "Controller is remote"),
+    (["--real-time-factor", "0"], "--real-time-factor must be > 0"),
+])
+def test_bad_hil_arguments_are_refused_before_the_run(fmu_dir, capsys, argv, message):
+    assert main(["hil", "medusa_fourier", "--fmus", str(fmu_dir), *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_an_endpoint_that_does_not_answer_is_named(fmu_dir):
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as silent:  # bound, never answers
+        silent.bind(("127.0.0.1", 0))
+        port = silent.getsockname()[1]
+        with pytest.raises(Exception, match=f"endpoint udp://127.0.0.1:{port} did not answer within 5 s"):
+            run_hil("medusa_fourier", [f"Controller=udp://127.0.0.1:{port}"], factor=100.0, stop_time=1.0,
+                    fmu_dir=fmu_dir)
+    with pytest.raises(SystemFileError, match="is not udp://HOST:PORT"):
+        run_hil("medusa_fourier", ["Controller=udp://nowhere"], fmu_dir=fmu_dir)
