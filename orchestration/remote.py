@@ -75,8 +75,9 @@ class RemoteInstance:
     def get_outputs(self):
         if self.expected > 0:
             t = self.step_time + self.step_size
-            wait = self.deadline if self.state != "failsafe" else 0.0
-            answer = self._receive(self.expected, self.sent_at + wait)
+            # in fail-safe, no wait; any answer that came in the meantime shows the endpoint is back
+            failsafe = self.state == "failsafe"
+            answer = self._receive(self.expected, self.sent_at + (0.0 if failsafe else self.deadline), failsafe)
             if answer is not None:
                 if self.state != "live":
                     self._transition("recovered", t)
@@ -143,10 +144,12 @@ class RemoteInstance:
             except OSError:  # nobody listens (the endpoint died): the watchdog handles it
                 pass
 
-    def _receive(self, sequence, until):
+    def _receive(self, sequence, until, older=False):
         """The values of the answer to packet `sequence`, waiting until the monotonic time
-        `until`; None if it did not come. Older answers count as late; bad ones as malformed."""
+        `until`; None if it did not come (with `older`: the newest older answer, if one came).
+        Older answers count as late; bad ones as malformed."""
         counts = {wire.OUTPUTS: len(self.map["outputs"])}
+        newest = None
         while True:
             self._pump()
             now = time.monotonic()
@@ -154,7 +157,7 @@ class RemoteInstance:
             timeout = max(0.0, min([until] + pending) - now)
             if not select.select([self.socket], [], [], timeout)[0]:
                 if time.monotonic() >= until:
-                    return None
+                    return newest if older else None
                 continue
             try:
                 packet = self.socket.recv(65536)
@@ -169,6 +172,8 @@ class RemoteInstance:
                 self.stats["received"] += 1
                 return values
             self.stats["late" if number < sequence else "malformed"] += 1
+            if number < sequence:
+                newest = values
 
     def _transition(self, state, t):
         self.state = "live" if state == "recovered" else state

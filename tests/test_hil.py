@@ -82,6 +82,26 @@ def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(cont
     assert dropped["t_first"] is not None and dropped["t_stay"] is not None
 
 
+def test_outage_delay_and_duplicates_on_the_link(controller, fmu_dir, tmp_path):
+    faults = scenario(tmp_path, "version: 1\nseed: 5\nlinks:\n  Controller: {delay: 0.002, jitter: 0.001, "
+                                "duplicate: 0.3, outage: [20, 25], hold: 1.0, failsafe: {a_port: 7.5}}\n")
+    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=100.0,
+                                    scenario=faults, stop_time=40.0, fmu_dir=fmu_dir, deadline=0.05)
+    link = report["links"]["Controller"]
+    assert [t["state"] for t in link["transitions"]] == ["hold", "failsafe", "recovered"]
+    hold, failsafe, recovered = (t["time"] for t in link["transitions"])
+    assert hold == pytest.approx(20.1) and failsafe == pytest.approx(21.0)  # the answer of 20.1 s is the first lost
+    # fail-safe does not wait, so the first answers after the outage (delayed 2 +- 1 ms: 2 to 3 steps at
+    # K = 100) arrive between steps; it is back within a second of simulation time
+    assert 25.1 < recovered < 26.0
+    assert link["dropped"] == 51  # the requests sent at 20 .. 25 s
+    assert link["held_steps"] + link["failsafe_steps"] == round((recovered - 20.1) / 0.1)
+    assert link["duplicated"] > 100 and link["malformed"] == 0
+    data = np.array(rows)
+    during = (data[:, 0] >= failsafe - 1e-9) & (data[:, 0] < recovered - 1e-9)
+    assert np.all(data[during, columns.index("Controller.a_port")] == 7.5)  # the scenario's fail-safe value
+
+
 def test_killed_controller_meets_the_fail_safe_and_the_plant_runs_on(controller, fmu_dir, tmp_path):
     output = tmp_path / "run.csv"
     threading.Timer(1.0, controller.kill).start()  # at about t = 50 s of the 100 s run
