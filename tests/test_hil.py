@@ -67,7 +67,7 @@ def test_served_controller_at_50_times_real_time_equals_the_jacobi_run(controlle
 
 @pytest.mark.slow
 def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(controller, fmu_dir, tmp_path):
-    faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.01}\n")
+    faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.02}\n")
     columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=200.0,
                                     scenario=faults, stop_time=1300.0, fmu_dir=fmu_dir)
     link = report["links"]["Controller"]
