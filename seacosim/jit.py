@@ -13,6 +13,7 @@ instead of calling the scalar libm once per lane.
 """
 
 import ctypes
+import os
 import sys
 from pathlib import Path
 
@@ -49,6 +50,9 @@ def numba_enabled():
     if not _REGISTER:
         if "numba" not in sys.modules:
             _load_svml()
+            # numba caches beside the source by default: inside an installed package; keep it out
+            cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "seacosim" / "numba"
+            os.environ.setdefault("NUMBA_CACHE_DIR", str(cache))
         import numba
         from numba.extending import register_jitable
 

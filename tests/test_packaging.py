@@ -82,3 +82,4 @@ def test_installed_wheel_builds_runs_and_validates_from_any_folder(installed, tm
     run("lut", "--step-deg", "10", "--output", "lut.npz")
     assert (work / "lut.npz").is_file() and (work / "lut.gains.csv").is_file()
     assert _files(package) == before  # outputs went to the working directory, not the package
+    assert not list(package.rglob("*.nbi"))  # nor numba's cache
