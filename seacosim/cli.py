@@ -86,6 +86,8 @@ def cmd_lut(args):
     print(" ".join(f"{c:>12s}" for c in columns))
     for row in rows:
         print(" ".join(f"{v:12.1f}" for v in row))
+    for cell in table["filled"]:
+        print(f"cell {cell}")
     print(f"mean gain {np.nanmean(table['gain']) * 100:.1f} %; wrote {args.output} and {gains}")
     return 0
 

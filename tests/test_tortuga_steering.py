@@ -79,3 +79,27 @@ def test_slsqp_with_analytic_gradients_solves_the_same_problems():
         beta, rho_min = rng.uniform(0, np.pi / 2), rng.uniform(0.2, 1.0)
         result = solve(beta, rho_min, lut.lookup(table, beta, rho_min), p, "slsqp")
         assert result.feasible
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("step_deg", [5.0, 10.0])
+def test_coarse_lut_has_no_empty_cells_and_names_the_ones_it_filled(step_deg):
+    p = TortugaParams()
+    table = lut_search.generate(step_deg, p, progress=False)
+    assert np.all(np.isfinite(table["alpha"])) and np.all(np.isfinite(table["gain"]))
+    assert len(table["filled"]) > 0  # this data leaves some cells empty on a coarse grid
+    for cell in table["filled"]:
+        assert cell.startswith("beta_d ") and "filled by" in cell
+    for k, beta_deg in enumerate(table["beta_deg"]):
+        for r, rho_min in enumerate(table["rho_min"]):
+            assert feasible(table["alpha"][k, r], np.deg2rad(beta_deg), rho_min, p)[1]
+
+
+def test_lut_command_writes_to_the_working_directory_and_never_the_shipped_table(tmp_path, monkeypatch):
+    from seacosim.cli import main
+
+    shipped = lut.SHIPPED.read_bytes()
+    monkeypatch.chdir(tmp_path)
+    assert main(["lut", "--step-deg", "10"]) == 0
+    assert (tmp_path / "tortuga_lut.npz").is_file() and (tmp_path / "tortuga_lut.gains.csv").is_file()
+    assert lut.SHIPPED.read_bytes() == shipped

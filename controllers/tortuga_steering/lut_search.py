@@ -25,6 +25,7 @@ from ...jit import numba_enabled
 from .lut import BETAS_DEG, RHO_MINS
 
 numba = numba_enabled()
+FINE_STEP_DEG = 1.0  # the paper's grid, where a coarser one finds no feasible configuration
 
 
 def terms(beta, grid, p):
@@ -119,18 +120,58 @@ def best_configurations(beta, rho_mins=RHO_MINS, step_deg=1.0, p=TortugaParams()
 
 
 def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_MINS, progress=True):
-    """The LUT over beta_d in [0, 90] deg and rho_min: a dict of arrays (see `save`)."""
+    """The LUT over beta_d in [0, 90] deg and rho_min: a dict of arrays (see `save`). A cell
+    with no feasible configuration on the grid is filled by `fill_cell` and named in the
+    table's "filled" list: first a search of that beta_d on the 1-degree grid, then
+    `fill_cell`."""
     from tqdm import tqdm
 
     n_b, n_r = len(betas_deg), len(rho_mins)
     alpha = np.full((n_b, n_r, N_THRUSTERS), np.nan)
-    v_g, gain, realised = (np.full((n_b, n_r), np.nan) for _ in range(3))
+    v_g = np.full((n_b, n_r), np.nan)
     for k, beta_deg in enumerate(tqdm(betas_deg, desc="LUT beta_d", unit="beta", disable=not progress)):
         beta = np.deg2rad(beta_deg)
         for r, (rho_min, found) in enumerate(best_configurations(beta, rho_mins, step_deg, p).items()):
             if found is not None:
                 alpha[k, r], v_g[k, r] = found
-                gain[k, r], realised[k, r] = gain_over_vectored(found[0], beta, p)
+    filled = []
+    for k in sorted(set(np.nonzero(np.isnan(v_g))[0])):  # a finer grid first: the paper's 1 deg
+        missing = [r for r in range(n_r) if np.isnan(v_g[k, r])]
+        if step_deg > FINE_STEP_DEG:
+            finer = best_configurations(np.deg2rad(betas_deg[k]), [rho_mins[r] for r in missing], FINE_STEP_DEG, p)
+            for r, found in zip(missing, finer.values()):
+                if found is not None:
+                    alpha[k, r], v_g[k, r] = found
+                    filled.append((float(betas_deg[k]), float(rho_mins[r]),
+                                   f"none on the {step_deg:g}-degree grid: filled by the {FINE_STEP_DEG:g}-degree search"))
+    for k, r in zip(*np.nonzero(np.isnan(v_g))):
+        found, how = fill_cell(alpha, v_g, np.asarray(betas_deg, float), k, r, rho_mins[r], p)
+        filled.append((float(betas_deg[k]), float(rho_mins[r]), how))
+        if found is not None:
+            alpha[k, r], v_g[k, r] = found
+    gain, realised = (np.full((n_b, n_r), np.nan) for _ in range(2))
+    for k, r in zip(*np.nonzero(np.isfinite(v_g))):
+        gain[k, r], realised[k, r] = gain_over_vectored(alpha[k, r], np.deg2rad(betas_deg[k]), p)
     return {"beta_deg": np.asarray(betas_deg, float), "rho_min": np.asarray(rho_mins, float), "alpha": alpha,
             "V_g": v_g, "gain": gain, "realised_gain": realised, "step_deg": np.float64(step_deg),
-            "params": np.array(p, dtype=float), "param_names": np.array(TortugaParams._fields)}
+            "params": np.array(p, dtype=float), "param_names": np.array(TortugaParams._fields),
+            "filled": np.array([f"beta_d {b:g} deg, rho_min {r:g}: {how}" for b, r, how in filled])}
+
+
+def fill_cell(alpha, v_g, betas_deg, k, r, rho_min, p):
+    """((alpha, V_g), how) for a cell even the 1-degree grid left empty: a local search, the online
+    COBYLA (`online.solve`) started from each found configuration of the same rho_min at the
+    other beta_d, rotated by the difference of beta_d, nearest first; the best feasible answer.
+    (None, how) if none is feasible."""
+    from .online import solve
+
+    beta = np.deg2rad(betas_deg[k])
+    best = None
+    for other in sorted(np.flatnonzero(np.isfinite(v_g[:, r])), key=lambda j: abs(betas_deg[j] - betas_deg[k])):
+        start = alpha[other, r] + (beta - np.deg2rad(betas_deg[other]))
+        result = solve(beta, rho_min, start, p)
+        if result.feasible and feasible(result.alpha, beta, rho_min, p)[1] and (best is None or result.V_g > best[1]):
+            best = (np.asarray(result.alpha), float(result.V_g))
+    if best is None:
+        return None, "no feasible configuration on the grids, nor by COBYLA from the other rows: left empty"
+    return best, "no feasible configuration on the grids: filled by COBYLA from the other rows, rotated"
