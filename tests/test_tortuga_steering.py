@@ -103,3 +103,11 @@ def test_lut_command_writes_to_the_working_directory_and_never_the_shipped_table
     assert main(["lut", "--step-deg", "10"]) == 0
     assert (tmp_path / "tortuga_lut.npz").is_file() and (tmp_path / "tortuga_lut.gains.csv").is_file()
     assert lut.SHIPPED.read_bytes() == shipped
+
+
+def test_lookup_starts_from_one_entry_as_table_2_does():
+    table = lut.load()
+    entry = {b: np.rad2deg(table["alpha"][list(table["beta_deg"]).index(b), -1]) for b in (0.0, 10.0)}
+    for beta_deg, row in ((0.0, 0.0), (3.0, 0.0), (5.0, 0.0), (6.0, 10.0), (9.0, 10.0), (10.0, 10.0)):
+        start = np.rad2deg(lut.lookup(table, np.deg2rad(beta_deg), 1.0))
+        assert start == pytest.approx(entry[row], abs=1e-9), beta_deg  # the entry itself, no blend

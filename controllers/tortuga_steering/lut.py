@@ -49,20 +49,19 @@ _MIRROR_Y = [3, 2, 1, 0]
 
 def lookup(lut, beta, rho_min):
     """A start for the online optimiser at any beta_d (rad): the LUT's alpha for the smallest
-    tabulated rho_min >= rho_min (the largest there is above 1), linearly interpolated between the
-    bracketing beta_d rows, mapped from [0, 90] deg to the full circle by the mirror symmetries."""
+    tabulated rho_min >= rho_min (the largest there is above 1), from the nearest beta_d row (a
+    tie goes to the lower row, as paper 2's Table 2 starts from the 0-degree entry up to 5 deg and
+    from the 10-degree entry from 6 deg), mapped from [0, 90] deg to the full circle by the mirror
+    symmetries. One entry, not a blend of two: neighbouring rows may hold different layouts, and
+    an angle-wise interpolation between them is a layout neither has."""
     b = np.rad2deg(float(np.arctan2(np.sin(beta), np.cos(beta))))  # (-180, 180]
     flip_x, b = b < 0, abs(b)
     flip_y, b = b > 90, (180.0 - b if b > 90 else b)
     column = int(np.searchsorted(lut["rho_min"], rho_min - 1e-12))
     column = min(column, len(lut["rho_min"]) - 1)
-    betas = lut["beta_deg"]
-    k = min(int(np.searchsorted(betas, b, side="right")) - 1, len(betas) - 2)
-    w = (b - betas[k]) / (betas[k + 1] - betas[k])
-    lo, hi = lut["alpha"][k, column], lut["alpha"][k + 1, column]
-    alpha = lo + w * np.arctan2(np.sin(hi - lo), np.cos(hi - lo))
-    if not np.all(np.isfinite(alpha)):
-        alpha = lo if np.all(np.isfinite(lo)) else hi
+    rows = [k for k in np.argsort(np.abs(lut["beta_deg"] - (b - 1e-9)), kind="stable")
+            if np.all(np.isfinite(lut["alpha"][k, column]))]  # an empty cell: the next nearest row
+    alpha = lut["alpha"][rows[0], column]
     if flip_y:
         alpha = np.pi - alpha[_MIRROR_Y]
     if flip_x:
