@@ -108,3 +108,18 @@ def test_hysteresis_holds_alpha_while_beta_d_wobbles():
     assert len(seen) == 1
     slave.beta_d = math.radians(33.0)  # beyond it: a new configuration
     assert tuple(slave.output(f"alpha_{i}") for i in range(1, 5)) not in seen
+
+
+def test_steered_layout_follows_the_course_whatever_the_heading(fmu_dir):
+    """The steering gets beta_d in the body frame: at heading 60 deg a course of 50 deg is -10 deg."""
+    beta, heading = math.radians(50.0), math.radians(60.0)
+    sets = [f"Controller.beta_d={beta}", f"Controller.beta_d_after={beta}", f"Controller.psi_d={heading}",
+            "Steering.rho_min=0.6"]
+    columns, data = drive("tortuga_steered", sets, 40.0, fmu_dir)
+    after = data[:, 0] > 25.0
+    psi = data[after, columns.index("Plant.psi")]
+    u, v = data[after, columns.index("Plant.u")], data[after, columns.index("Plant.v")]
+    course = np.arctan2(v, u) + psi  # the inertial direction of motion
+    assert np.all(np.abs(psi - heading) < math.radians(1.0))
+    assert np.all(np.abs(data[after, columns.index("Controller.beta_d_out")] - (beta - heading)) < math.radians(1.0))
+    assert np.all(np.abs(course - beta) < math.radians(1.0))

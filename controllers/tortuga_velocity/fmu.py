@@ -1,6 +1,7 @@
 """TortugaVelocity FMU: speed and heading demand to tau (model.py), with a step of beta_d."""
 
 from .model import VelocityGains, control
+from ...fmus.tortuga_allocation.model import wrap
 from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
 
@@ -17,7 +18,8 @@ class TortugaVelocity(Fmi2Slave):
         Port("tau_x", OUTPUT, "N", "demanded surge force", depends_on=_FEEDTHROUGH),
         Port("tau_y", OUTPUT, "N", "demanded sway force", depends_on=_FEEDTHROUGH),
         Port("tau_n", OUTPUT, "N.m", "demanded yaw moment", depends_on=_FEEDTHROUGH),
-        Port("beta_d_out", OUTPUT, "rad", "the direction demanded now (for the steering)"),
+        Port("beta_d_out", OUTPUT, "rad", "the direction of motion demanded now in the body frame, beta_d - psi "
+             "(for the steering)", depends_on=("psi",)),
         Port("speed_d", PARAMETER, "m/s", "demanded speed (above the attainable one: full thrust)", 3.0, min=0.0),
         Port("beta_d", PARAMETER, "rad", "demanded direction of motion in the inertial frame before step_time"),
         Port("beta_d_after", PARAMETER, "rad", "demanded direction from step_time on"),
@@ -36,8 +38,8 @@ class TortugaVelocity(Fmi2Slave):
 
     def output(self, name):
         beta = self.beta_d if self.time < self.step_time else self.beta_d_after
-        if name == "beta_d_out":
-            return beta
+        if name == "beta_d_out":  # the steering works in the body frame
+            return float(wrap(beta - self.psi))
         gains = self.values_of(VelocityGains)
         tau = control(self.speed_d, beta, self.psi_d, self.psi, self.u, self.v, self.r, gains)
         return float(tau[("tau_x", "tau_y", "tau_n").index(name)])
