@@ -47,7 +47,8 @@ class RemoteInstance:
         self.expected, self.values, self.fresh_time = 0, None, None
         self.state = "live"
         self.stats = {"sent": 0, "dropped": 0, "duplicated": 0, "reordered": 0, "received": 0, "late": 0,
-                      "malformed": 0, "held_steps": 0, "failsafe_steps": 0}
+                      "malformed": 0, "held_steps": 0, "held_for_drops": 0, "failsafe_steps": 0}
+        self.dropped = set()  # the sequence numbers of the requests the link dropped
         self.transitions = []
 
     # -- the FMI calls the master makes --
@@ -86,6 +87,7 @@ class RemoteInstance:
                 if self.state == "live":
                     self._transition("hold", t)
                 self.stats["held_steps"] += 1
+                self.stats["held_for_drops"] += self.expected in self.dropped  # else late: the endpoint or the host
             else:
                 if self.state != "failsafe":
                     self._transition("failsafe", t)
@@ -117,6 +119,7 @@ class RemoteInstance:
         link, now = self.link, time.monotonic()
         if link.outage and link.outage[0] <= t <= link.outage[1] or self.rng.random() < link.drop:
             self.stats["dropped"] += 1
+            self.dropped.add(self.expected)
             return
         copies = 2 if self.rng.random() < link.duplicate else 1
         self.stats["duplicated"] += copies - 1
