@@ -199,11 +199,13 @@ def cmd_validate(args):
 
 
 def cmd_run(args):
-    from .orchestration.homing.results import run_homing_system
+    from .orchestration.cosim import run_system
+    from .orchestration.homing import results as homing_results
+    from .orchestration.tortuga import results as tortuga_results
 
-    result = run_homing_system(args.system, args.set, args.plot, args.R_f, algorithm=args.algorithm,
-                               stop_time=args.stop_time, output=args.output, step_size=args.step_size,
-                               fmu_dir=args.fmus, scenario=args.scenario)
+    run = run_system(args.system, args.set, args.algorithm, args.stop_time, args.output, args.step_size, args.fmus,
+                     args.scenario)
+    result = tortuga_results.evaluate(run, args.plot) or homing_results.evaluate(run, args.plot, args.R_f)
     if args.json:
         print(json.dumps(result))
         return 0

@@ -1,6 +1,7 @@
 """Tortuga driven along beta_d at full thrust: steering against the vectored layout in
 co-simulation of the FMUs, a beta_d step, and bad input."""
 
+import json
 import math
 
 import numpy as np
@@ -123,3 +124,24 @@ def test_steered_layout_follows_the_course_whatever_the_heading(fmu_dir):
     assert np.all(np.abs(psi - heading) < math.radians(1.0))
     assert np.all(np.abs(data[after, columns.index("Controller.beta_d_out")] - (beta - heading)) < math.radians(1.0))
     assert np.all(np.abs(course - beta) < math.radians(1.0))
+
+
+def test_cli_run_reports_the_tortuga_metrics_and_plots(fmu_dir, tmp_path, capsys):
+    from seacosim.cli import main
+    from seacosim.fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed
+
+    results = {}
+    for name in ("tortuga_steered", "tortuga_vectored"):
+        plot = tmp_path / f"{name}.png"
+        assert main(["run", name, "--fmus", str(fmu_dir), "--stop-time", "20", "--json", "--plot", str(plot)]) == 0
+        results[name] = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        assert plot.stat().st_size > 20_000
+    steered, vectored = results["tortuga_steered"], results["tortuga_vectored"]
+    assert set(steered) == {"speed_along_beta_d", "vectored_speed", "gain_over_vectored", "heading_error_deg",
+                            "course_deg", "reconfigurations", "stop_time"}
+    assert vectored["gain_over_vectored"] == pytest.approx(0.0, abs=1e-6)  # against its own prediction
+    assert steered["vectored_speed"] == pytest.approx(allocated_speed(VECTORED, 0.0, TortugaParams()))
+    assert steered["speed_along_beta_d"] / vectored["speed_along_beta_d"] - 1 == pytest.approx(
+        steered["gain_over_vectored"], abs=1e-4)
+    assert steered["reconfigurations"] == 0 and vectored["reconfigurations"] == 0  # set at t = 0, then kept
+    assert steered["heading_error_deg"] < 0.01 and abs(steered["course_deg"]) < 0.01

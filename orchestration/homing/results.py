@@ -10,14 +10,17 @@ from .metrics import reach_times
 
 
 def run_homing_system(system_path, sets=(), plot=None, R_f=5.0, **run_options):
-    """Run a system (`cosim.run_system`) and evaluate it: the homing metrics of a MEDUSA system,
-    the final time of any other, and the scenario events applied; with `plot`, the PNG of a
-    MEDUSA run."""
-    result = run_system(system_path, sets, **run_options)
+    """Run a system (`cosim.run_system`) and `evaluate` it."""
+    return evaluate(run_system(system_path, sets, **run_options), plot, R_f)
+
+
+def evaluate(result, plot=None, R_f=5.0):
+    """The homing metrics of a run (`cosim.RunResult`) of a MEDUSA system, the final time of any
+    other, and the scenario events applied; with `plot`, the PNG of a MEDUSA run."""
     system, columns, rows = result.system, result.columns, result.rows
     if plot:
         if not any(c.model.modelName == "MedusaPlant" for c in system.components.values()):
-            raise SystemFileError(f"--plot needs a MedusaPlant component in {system.name}")
+            raise SystemFileError(f"--plot needs a MedusaPlant or TortugaPlant component in {system.name}")
         Path(plot).parent.mkdir(parents=True, exist_ok=True)
         plot_run(columns, rows, system, plot, R_f)
     metrics = homing_metrics(columns, rows, system, R_f) or {"stop_time": rows[-1][0]}

@@ -1,0 +1,95 @@
+"""What a Tortuga co-simulation's results say: the steady speed along the demanded course, the
+heading error, the reconfigurations of the thrusters, the gain over the vectored layout, and
+a figure (track, thruster angles, speed)."""
+
+from pathlib import Path
+
+import numpy as np
+
+from ...fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed, wrap
+
+SETTLED = 0.75  # the last quarter of a run counts as steady
+
+
+def _names(system):
+    return {c.model.modelName: c.name for c in system.components.values()}
+
+
+def _angles(columns, data, system):
+    """(n, 4) thruster angles over the run: the steering's outputs, or the allocation's fixed inputs."""
+    names = _names(system)
+    if "TortugaSteering" in names:
+        return data[:, [columns.index(f"{names['TortugaSteering']}.alpha_{i}") for i in range(1, 5)]]
+    allocation = system.components[names["TortugaAllocation"]]
+    start = {v.name: v.start for v in allocation.model.modelVariables}
+    fixed = [float(allocation.parameters.get(f"alpha_{i}", start[f"alpha_{i}"])) for i in range(1, 5)]
+    return np.tile(fixed, (len(data), 1))
+
+
+def tortuga_metrics(columns, rows, system):
+    """The metrics of a run with a TortugaPlant, or None for another system."""
+    names = _names(system)
+    if "TortugaPlant" not in names or not rows:
+        return None
+    plant, controller = names["TortugaPlant"], names["TortugaVelocity"]
+    data = np.array(rows, dtype=float)
+    col = lambda name: data[:, columns.index(f"{plant}.{name}")]  # noqa: E731
+    psi, u, v = col("psi"), col("u"), col("v")
+    beta_body = data[:, columns.index(f"{controller}.beta_d_out")]
+    along = u * np.cos(beta_body) + v * np.sin(beta_body)
+    velocity = system.components[controller]
+    start = {var.name: var.start for var in velocity.model.modelVariables}
+    psi_d = float(velocity.parameters.get("psi_d", start["psi_d"]))
+    settled = data[:, 0] >= data[0, 0] + SETTLED * (data[-1, 0] - data[0, 0])
+    alpha = _angles(columns, data, system)
+    changes = int(np.count_nonzero(np.any(np.abs(np.diff(alpha, axis=0)) > 1e-12, axis=1)))
+    allocation = system.components[names["TortugaAllocation"]]
+    params = TortugaParams()._replace(**{k: float(v) for k, v in allocation.parameters.items()
+                                        if k in TortugaParams._fields})
+    vectored = allocated_speed(VECTORED, float(beta_body[-1]), params)
+    speed = float(np.mean(along[settled]))
+    return {"speed_along_beta_d": speed, "vectored_speed": vectored, "gain_over_vectored": speed / vectored - 1.0,
+            "heading_error_deg": float(np.degrees(np.max(np.abs(wrap(psi[settled] - psi_d))))),
+            "course_deg": float(np.degrees(np.mean(np.arctan2(v, u)[settled] + psi[settled]))),
+            "reconfigurations": changes, "stop_time": float(data[-1, 0])}
+
+
+def evaluate(result, plot=None):
+    """`tortuga_metrics` of a run (`cosim.RunResult`), with its events and, with `plot`, its
+    PNG; None for a system without a TortugaPlant."""
+    metrics = tortuga_metrics(result.columns, result.rows, result.system)
+    if metrics is None:
+        return None
+    if plot:
+        Path(plot).parent.mkdir(parents=True, exist_ok=True)
+        plot_run(result.columns, result.rows, result.system, plot)
+    if result.events:
+        metrics["events"] = result.events
+    return metrics
+
+
+def plot_run(columns, rows, system, path):
+    """Track, thruster angles and speed along the demanded course of a Tortuga run."""
+    import matplotlib
+
+    matplotlib.use("Agg")  # files only; no screen is assumed
+    import matplotlib.pyplot as plt
+
+    names = _names(system)
+    plant, controller = names["TortugaPlant"], names["TortugaVelocity"]
+    data = np.array(rows, dtype=float)
+    t = data[:, 0]
+    col = lambda name: data[:, columns.index(name)]  # noqa: E731
+    beta_body = col(f"{controller}.beta_d_out")
+    along = col(f"{plant}.u") * np.cos(beta_body) + col(f"{plant}.v") * np.sin(beta_body)
+    fig, (track, angles, speed) = plt.subplots(1, 3, figsize=(15, 4.5), layout="constrained")
+    track.plot(col(f"{plant}.x"), col(f"{plant}.y"))
+    track.set(xlabel="x (m)", ylabel="y (m)", title=f"{system.name}: track", aspect="equal")
+    for i, alpha in enumerate(_angles(columns, data, system).T, start=1):
+        angles.plot(t, np.degrees(alpha), label=f"alpha_{i}")
+    angles.set(xlabel="time (s)", ylabel="thruster angle (deg)", title="thruster angles")
+    angles.legend()
+    speed.plot(t, along)
+    speed.set(xlabel="time (s)", ylabel="speed along beta_d (m/s)", title="speed along the demanded course")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
