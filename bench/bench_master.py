@@ -13,12 +13,12 @@ from machine import describe  # noqa: E402
 
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 
-from seacosim.orchestration.cosim import SYSTEMS  # noqa: E402
 from seacosim.orchestration.master import GAUSS_SEIDEL, JACOBI, Instance, run  # noqa: E402
+from seacosim.orchestration.shipped import SYSTEMS  # noqa: E402
 from seacosim.orchestration.system import load_system  # noqa: E402
-from seacosim.fmu_build import ROOT  # noqa: E402
 
-SSP = ROOT / "build" / "systems" / "medusa_fourier.ssp"
+FMUS = Path("build") / "fmus"  # `make fmus` writes them, with the packed systems beside
+SSP = Path("build") / "systems" / "medusa_fourier.ssp"
 H = 0.1
 
 
@@ -36,7 +36,7 @@ def per_step(fn, short=1000, long=3000, repeats=3):
 
 
 def master(algorithm):
-    system = load_system(SYSTEMS["medusa_fourier"])
+    system = load_system(SYSTEMS["medusa_fourier"], FMUS)
     return lambda n: run(system, algorithm, stop_time=n * H)
 
 
@@ -46,7 +46,7 @@ def fmpy_ssp(n):
 
 def raw_fmi(n):
     """The FMI calls of one Gauss-Seidel step, with value references worked out beforehand."""
-    system = load_system(SYSTEMS["medusa_fourier"])
+    system = load_system(SYSTEMS["medusa_fourier"], FMUS)
     plant, law, power = (Instance(system.components[name]) for name in ("Plant", "Controller", "Power"))
     for inst in (plant, law, power):
         inst.fmu.setupExperiment(startTime=0.0)
