@@ -88,7 +88,8 @@ def cmd_lut(args):
         print(" ".join(f"{v:12.1f}" for v in row))
     for cell in table["filled"]:
         print(f"cell {cell}")
-    print(f"mean gain {np.nanmean(table['gain']) * 100:.1f} %; wrote {args.output} and {gains}")
+    print(f"mean gain {np.nanmean(table['gain']) * 100:.1f} % (paper 2's measure; linear-programme reference "
+          f"{np.nanmean(table['lp_gain']) * 100:.1f} %); wrote {args.output} and {gains}")
     return 0
 
 

@@ -99,3 +99,20 @@ def test_attenuation_is_the_same_for_one_configuration_and_on_a_grid():
     alpha = RNG.uniform(-np.pi, np.pi, (300, 4))  # above the size where the grid path is taken
     on_grid = attenuations(alpha, P)
     assert np.array([attenuations(a, P) for a in alpha]) == pytest.approx(on_grid, rel=1e-14, abs=1e-15)
+
+
+def test_paper_gain_is_full_power_speed_over_the_vectored_layouts():
+    from seacosim.fmus.tortuga_allocation.model import VECTORED, gain_over_vectored, max_speed, vectored_full_power_speed
+
+    bare = TortugaParams(max_at=0.0, max_at_hull=0.0)  # no interaction, D_u = D_v
+    for p_deg in (12.0, 31.0, 45.0):
+        alpha = np.deg2rad([p_deg, -p_deg, p_deg, -p_deg])
+        assert gain_over_vectored(alpha, 0.0, bare).paper == pytest.approx(np.cos(np.deg2rad(p_deg)) / np.cos(np.pi / 4) - 1)
+    p = TortugaParams()
+    assert gain_over_vectored(VECTORED, 0.0, p).paper == pytest.approx(0.0, abs=1e-12)
+    for beta_deg in (0.0, 20.0, 50.0, 90.0):
+        beta = np.deg2rad(beta_deg)
+        # at full power, free of the exact-direction and torque constraints: never below the linear programme
+        assert vectored_full_power_speed(beta, p) >= max_speed(VECTORED, beta, p) - 1e-9
+        gains = gain_over_vectored(np.deg2rad([60.0, 40.0, 60.0, 40.0]), beta, p)
+        assert gains.paper <= gains.linear_programme + 1e-12

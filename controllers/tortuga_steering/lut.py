@@ -30,15 +30,20 @@ def load(path=SHIPPED):
         return {key: data[key] for key in data.files}
 
 
+# the gains a LUT holds (`allocation model.gain_over_vectored`): the paper's (Table 1's measure),
+# the linear-programme reference's, and the realised one
+GAINS = ("gain", "lp_gain", "realised_gain")
+
+
 def gain_table(lut):
-    """Rows like paper 2's Table 1: beta_d, rho_min, alpha_1..4 (deg), gain and realised gain (%)."""
+    """Rows like paper 2's Table 1: beta_d, rho_min, alpha_1..4 (deg) and the three gains (%)."""
     rows = []
     for k, beta in enumerate(lut["beta_deg"]):
         for r, rho in enumerate(lut["rho_min"]):
             alpha = np.rad2deg(lut["alpha"][k, r])
-            rows.append([beta, rho, *np.round(alpha, 1), 100 * lut["gain"][k, r], 100 * lut["realised_gain"][k, r]])
+            rows.append([beta, rho, *np.round(alpha, 1), *(100 * lut[key][k, r] for key in GAINS)])
     return ["beta_d_deg", "rho_min", "alpha_1_deg", "alpha_2_deg", "alpha_3_deg", "alpha_4_deg", "gain_pct",
-            "realised_gain_pct"], rows
+            "lp_gain_pct", "realised_gain_pct"], rows
 
 
 # the vehicle's mirror symmetries (positions of TortugaParams): about the x axis T1<->T2, T3<->T4,

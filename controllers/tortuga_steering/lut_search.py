@@ -149,11 +149,11 @@ def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_
         filled.append((float(betas_deg[k]), float(rho_mins[r]), how))
         if found is not None:
             alpha[k, r], v_g[k, r] = found
-    gain, realised = (np.full((n_b, n_r), np.nan) for _ in range(2))
+    gain, lp_gain, realised = (np.full((n_b, n_r), np.nan) for _ in range(3))
     for k, r in zip(*np.nonzero(np.isfinite(v_g))):
-        gain[k, r], realised[k, r] = gain_over_vectored(alpha[k, r], np.deg2rad(betas_deg[k]), p)
+        gain[k, r], lp_gain[k, r], realised[k, r] = gain_over_vectored(alpha[k, r], np.deg2rad(betas_deg[k]), p)
     return {"beta_deg": np.asarray(betas_deg, float), "rho_min": np.asarray(rho_mins, float), "alpha": alpha,
-            "V_g": v_g, "gain": gain, "realised_gain": realised, "step_deg": np.float64(step_deg),
+            "V_g": v_g, "gain": gain, "lp_gain": lp_gain, "realised_gain": realised, "step_deg": np.float64(step_deg),
             "params": np.array(p, dtype=float), "param_names": np.array(TortugaParams._fields),
             "filled": np.array([f"beta_d {b:g} deg, rho_min {r:g}: {how}" for b, r, how in filled])}
 

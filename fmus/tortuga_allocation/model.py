@@ -22,6 +22,7 @@ configurations: the last axis of `alpha` is the thruster index).
 """
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
 
@@ -197,18 +198,38 @@ def max_speed(alpha, beta, p):
 VECTORED = np.deg2rad([45.0, -45.0, 45.0, -45.0])  # the fixed 'vectored' layout of commercial ROVs
 
 
-def gain_over_vectored(alpha, beta, p):
-    """(gain, realised gain) of a steering configuration over the vectored layout at beta_d.
+_SIGNS = np.array([[1 - 2 * ((k >> i) & 1) for i in range(N_THRUSTERS)] for k in range(2**N_THRUSTERS)])
 
-    gain: f_max V_g(alpha), the speed along beta_d that all thrusters at full thrust give
-    (Table 1's measure), over the vectored layout's largest speed exactly along beta_d with zero
-    torque, minus 1. realised gain: the same ratio with the numerator also exactly along beta_d
-    with zero torque (what pinv allocation can realise), minus 1.
+
+def vectored_full_power_speed(beta, p):
+    """The vectored layout's largest speed along beta_d with every thruster at full power: each
+    at +f_max or -f_max, whichever pattern gives most (a reversed thruster blows along alpha_i +
+    pi, which is what its attenuation sees), V_g of eq. 6 times f_max."""
+    directions = VECTORED + np.pi * (_SIGNS < 0)
+    at = attenuations(directions, p)
+    return float(np.max(p.f_max * velocity_gain(*velocity_gains(directions, at, p), beta)))
+
+
+class Gains(NamedTuple):
+    paper: float  # f_max V_g over the vectored layout's full-power speed along beta_d, minus 1 (Table 1)
+    linear_programme: float  # f_max V_g over the vectored layout's best speed exactly along beta_d, zero torque
+    realised: float  # both exactly along beta_d with zero torque (what pinv allocation realises)
+
+
+def gain_over_vectored(alpha, beta, p):
+    """The gains of a steering configuration over the vectored layout at beta_d (`Gains`).
+
+    paper: the ratio paper 2 describes for Table 1, "the maximal achievable speed in beta_d
+    direction" of each layout with the thrusters at full power: f_max V_g(alpha) over
+    `vectored_full_power_speed`, minus 1. linear_programme: the same numerator over the vectored
+    layout's largest speed exactly along beta_d with zero torque and |f_i| <= f_max (`max_speed`).
+    realised: that linear programme for both layouts.
     """
-    reference = max_speed(VECTORED, beta, p)
     at = attenuations(np.asarray(alpha, dtype=float), p)
-    v_g = velocity_gain(*velocity_gains(np.asarray(alpha, dtype=float), at, p), beta)
-    return p.f_max * v_g / reference - 1.0, max_speed(alpha, beta, p) / reference - 1.0
+    speed = p.f_max * velocity_gain(*velocity_gains(np.asarray(alpha, dtype=float), at, p), beta)
+    exact = max_speed(VECTORED, beta, p)
+    return Gains(speed / vectored_full_power_speed(beta, p) - 1.0, speed / exact - 1.0,
+                 max_speed(alpha, beta, p) / exact - 1.0)
 
 
 def attenuation_jacobian(alpha, p):
