@@ -111,3 +111,15 @@ def test_lookup_starts_from_one_entry_as_table_2_does():
     for beta_deg, row in ((0.0, 0.0), (3.0, 0.0), (5.0, 0.0), (6.0, 10.0), (9.0, 10.0), (10.0, 10.0)):
         start = np.rad2deg(lut.lookup(table, np.deg2rad(beta_deg), 1.0))
         assert start == pytest.approx(entry[row], abs=1e-9), beta_deg  # the entry itself, no blend
+
+
+def test_the_papers_vectored_layout_is_optimal_at_beta_0_rho_1():
+    """Paper 2: at beta_d = 0, rho_min = 1 the best layout is the vectored one, gain 0. Its T1 .. T4
+    are T2, T1, T4, T3 here (same angle sign): its (45, -45, 45, -45) is VECTORED."""
+    from seacosim.fmus.tortuga_allocation.model import VECTORED
+
+    assert np.rad2deg(VECTORED[[1, 0, 3, 2]]) == pytest.approx([45.0, -45.0, 45.0, -45.0])
+    table = lut.load()
+    k, r = list(table["beta_deg"]).index(0.0), list(table["rho_min"]).index(1.0)
+    assert table["gain"][k, r] == pytest.approx(0.0, abs=1e-6)
+    assert np.all(table["gain"][k, :-1] > 0.05)  # a lower rho_min lets the steering do better

@@ -1,8 +1,7 @@
 """TortugaAllocation FMU: f = T+ tau with attenuation compensation and saturation (model.py)."""
 
-import numpy as np
 
-from .model import TortugaParams, allocate
+from .model import VECTORED, TortugaParams, allocate
 from ...fmi_slave import INPUT, OUTPUT, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
 
@@ -16,7 +15,7 @@ class TortugaAllocation(Fmi2Slave):
         Port("tau_y", INPUT, "N", "demanded sway force"),
         Port("tau_n", INPUT, "N.m", "demanded yaw moment"),
         *(Port(f"alpha_{i}", INPUT, "rad", f"steering angle of thruster T{i}", s)
-          for i, s in zip(range(1, 5), np.deg2rad([45.0, -45.0, 45.0, -45.0]))),
+          for i, s in zip(range(1, 5), VECTORED)),
         *(Port(f"f_{i}", OUTPUT, "N", f"thrust command of T{i} (before attenuation)", depends_on=_ALL_INPUTS)
           for i in range(1, 5)),
         Port("F_x", OUTPUT, "N", "realised surge force, attenuated", depends_on=_ALL_INPUTS),

@@ -195,7 +195,12 @@ def max_speed(alpha, beta, p):
     return float(result.x[-1]) if result.status == 0 else 0.0
 
 
-VECTORED = np.deg2rad([45.0, -45.0, 45.0, -45.0])  # the fixed 'vectored' layout of commercial ROVs
+# The fixed 'vectored' layout of commercial ROVs, paper 2's (45, -45, 45, -45) deg for its T1 .. T4.
+# Of the two 45-degree layouts it is the "eye" one, no jet on the hull, which the paper finds
+# optimal at beta_d = 0, rho_min = 1; with the thrusters numbered here (T1 (a, b), T2 (a, -b),
+# T3 (-a, -b), T4 (-a, b)) that is (-45, 45, -45, 45): the paper's T1 .. T4 are T2, T1, T4, T3 here,
+# same angle sign (which also maps its beta_d = 0 rows of Table 1 onto this LUT's within 1 deg).
+VECTORED = np.deg2rad([-45.0, 45.0, -45.0, 45.0])
 
 
 _SIGNS = np.array([[1 - 2 * ((k >> i) & 1) for i in range(N_THRUSTERS)] for k in range(2**N_THRUSTERS)])
