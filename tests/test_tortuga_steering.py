@@ -123,3 +123,18 @@ def test_the_papers_vectored_layout_is_optimal_at_beta_0_rho_1():
     k, r = list(table["beta_deg"]).index(0.0), list(table["rho_min"]).index(1.0)
     assert table["gain"][k, r] == pytest.approx(0.0, abs=5e-4)  # the 1-degree grid: within 0.05 points
     assert np.all(table["gain"][k, :-1] > 0.05)  # a lower rho_min lets the steering do better
+
+
+TABLE_1_ROWS_BETA_0 = [(12, -11, 12, -11, 38.6), (21, -23, 21, -23, 31.1), (31, -31, 31, -31, 21.2),
+                       (39, -39, 39, -39, 9.9), (45, -45, 45, -45, 0.0)]  # paper 2, Table 1, its T1 .. T4
+PAPER_ORDER = [1, 0, 3, 2]  # the paper's T1 .. T4 are T2, T1, T4, T3 here
+
+
+def test_shipped_lut_gives_table_1_at_beta_0_within_1_deg_and_half_a_point():
+    table = lut.load()
+    k = list(table["beta_deg"]).index(0.0)
+    assert float(table["step_deg"]) == 1.0
+    for r, (*angles, gain) in enumerate(TABLE_1_ROWS_BETA_0):
+        ours = np.rad2deg(table["alpha"][k, r])[PAPER_ORDER]
+        assert np.max(np.abs(ours - angles)) <= 1.0 + 1e-9, (table["rho_min"][r], ours)
+        assert 100 * table["gain"][k, r] == pytest.approx(gain, abs=0.5)
