@@ -93,6 +93,31 @@ def cmd_lut(args):
     return 0
 
 
+def cmd_tortuga_identify(args):
+    from .fmus.tortuga_allocation.model import TortugaParams
+    from .orchestration.tortuga import identify
+
+    readings = args.readings.split(",")
+    unknown = sorted(set(readings) - set(identify.READINGS))
+    if unknown:
+        raise ValueError(f"--readings: unknown {', '.join(unknown)}; known: {', '.join(identify.READINGS)}")
+    if not 1.0 <= args.step_deg <= 10.0:
+        raise ValueError(f"--step-deg must lie in [1, 10], got {args.step_deg}")
+    checks = {}
+    for reading in readings:
+        print(f"fitting with the {reading} gain on a {args.step_deg:g}-degree grid ...", flush=True)
+        found = identify.fit(reading, TortugaParams(), args.step_deg, args.maxiter)
+        res = identify.residuals(found.params, reading)  # the final check, at 1 deg
+        checks[reading] = (identify.objective(res), found, res)
+        print(f"{reading}: objective at 1 deg {checks[reading][0]:.2f} after {found.evaluations} evaluations; "
+              + ", ".join(f"{name} {getattr(found.params, name):.4g}" for name in identify.FITTED))
+        print("\n".join(identify.report(res)), flush=True)
+    best = min(checks, key=lambda reading: checks[reading][0])
+    identify.write(args.output, checks[best][1], checks[best][2])
+    print(f"best reading: {best} (objective {checks[best][0]:.2f} at 1 deg); wrote {args.output}")
+    return 0
+
+
 def cmd_optimise(args):
     import numpy as np
 
@@ -277,6 +302,13 @@ def build_parser():
     lut_cmd.add_argument("--step-deg", type=float, default=1.0, help="grid step of alpha_i in deg (default 1)")
     lut_cmd.add_argument("--output", default="tortuga_lut.npz", help="LUT file (.npz; default in the working directory)")
     lut_cmd.set_defaults(func=cmd_lut)
+
+    ident = sub.add_parser("tortuga-identify", help="fit the unknown Tortuga data to paper 2's Tables 1 and 2")
+    ident.add_argument("--readings", default="paper,linear_programme", help="gain readings to fit, comma-separated")
+    ident.add_argument("--step-deg", type=float, default=3.0, help="brute-force grid during the fit (final check: 1 deg)")
+    ident.add_argument("--maxiter", type=int, default=60, help="Nelder-Mead iterations per reading")
+    ident.add_argument("--output", default="tortuga_identified.json", help="the parameter set and its residuals")
+    ident.set_defaults(func=cmd_tortuga_identify)
 
     opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law for one lambda (paper 1, eq. 22)")
     opt.add_argument("--lambda", dest="lam", type=float, required=True, help="weighting factor lambda in (0, 1)")

@@ -113,6 +113,9 @@ def best_configurations(beta, rho_mins=RHO_MINS, step_deg=1.0, p=TortugaParams()
             continue
         alpha = grid[[a, *where[a, k]]]
         v_g, ok = feasible(alpha, beta, rho_min, p)
+        if not ok:  # on a constraint's boundary the kernel's and numpy's rounding may differ
+            slack = p._replace(direction_tol=p.direction_tol * (1 + 1e-9), gamma_d=p.gamma_d * (1 + 1e-9))
+            v_g, ok = feasible(alpha, beta, rho_min - 1e-12, slack)
         if not ok:  # the kernel and the model must agree
             raise AssertionError(f"brute force and model disagree at beta {beta}, rho_min {rho_min}: {alpha}")
         result[float(rho_min)] = (alpha, float(v_g))
