@@ -53,13 +53,14 @@ def numba_enabled():
             # numba caches beside the source by default: inside an installed package; keep it out
             cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "seacosim" / "numba"
             os.environ.setdefault("NUMBA_CACHE_DIR", str(cache))
-        import numba
         from numba.extending import register_jitable
 
         _REGISTER.append(register_jitable)
         for fn in _MARKED:
             _register(fn)
-    return sys.modules["numba"]
+    import numba
+
+    return numba
 
 
 __all__ = ["jitable", "numba_enabled"]

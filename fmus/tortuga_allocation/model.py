@@ -27,7 +27,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ...jit import jitable
-from ..tortuga_vehicle import TortugaParams
+from ..tortuga_vehicle import TortugaParams  # noqa: F401  (the data set these functions take; imported from here)
 
 
 N_THRUSTERS = 4
