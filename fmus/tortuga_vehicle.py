@@ -31,6 +31,8 @@ class TortugaParams(NamedTuple):
     delta_hull: param("rad", "angular half-width of the hull interaction", min=0.0) = np.deg2rad(25.0)
     gamma_d: param("N.m", "torque bound of eq. 8 at full thrust", min=0.0) = 1e-3
     direction_tol: param("rad", "tolerance on eq. 7 (a 1-degree grid needs 1 deg)", min=0.0) = np.deg2rad(1.0)
+    rho_reading: param("1", "reading of eq. 9's rho: 0 the physical ratio, 1 eq. 9 as printed, 2 eq. 9 with '-' "
+                            "for its '+' (MODEL-NOTES)", min=0.0, max=2.0) = 0.0
 
 
 VEHICLE = TortugaParams()

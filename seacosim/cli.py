@@ -304,7 +304,10 @@ def build_parser():
     lut_cmd.set_defaults(func=cmd_lut)
 
     ident = sub.add_parser("tortuga-identify", help="fit the unknown Tortuga data to paper 2's Tables 1 and 2")
-    ident.add_argument("--readings", default="paper,linear_programme", help="gain readings to fit, comma-separated")
+    ident.add_argument("--readings", default=",".join(("paper:physical", "paper:eq9", "paper:eq9-minus",
+                                                       "linear_programme:physical", "linear_programme:eq9")),
+                       help="readings GAIN:RHO to fit, comma-separated (GAIN paper or linear_programme; RHO physical, "
+                            "eq9 or eq9-minus)")
     ident.add_argument("--step-deg", type=float, default=3.0, help="brute-force grid during the fit (final check: 1 deg)")
     ident.add_argument("--maxiter", type=int, default=60, help="Nelder-Mead iterations per reading")
     ident.add_argument("--output", default="tortuga_identified.json", help="the parameter set and its residuals")

@@ -116,3 +116,19 @@ def test_paper_gain_is_full_power_speed_over_the_vectored_layouts():
         assert vectored_full_power_speed(beta, p) >= max_speed(VECTORED, beta, p) - 1e-9
         gains = gain_over_vectored(np.deg2rad([60.0, 40.0, 60.0, 40.0]), beta, p)
         assert gains.paper <= gains.linear_programme + 1e-12
+
+
+@pytest.mark.parametrize("reading, sign", [(1.0, 1.0), (2.0, -1.0)])
+def test_eq9_readings_of_rho(reading, sign):
+    from seacosim.controllers.tortuga_steering.lut_search import best_configurations
+    from seacosim.fmus.tortuga_allocation.model import attenuations, manoeuvrability, velocity_gain, velocity_gains
+
+    p = TortugaParams(rho_reading=reading, D_v=80.0)
+    alpha, beta = np.deg2rad([60.0, 20.0, 70.0, 10.0]), np.deg2rad(35.0)
+    at = attenuations(alpha, p)
+    gl_x, gl_y = np.sum(np.abs(at * np.sin(alpha))) / p.D_u, np.sum(np.abs(at * np.cos(alpha))) / p.D_v
+    expected = abs(gl_x * np.cos(beta) + sign * gl_y * np.sin(beta)) / velocity_gain(*velocity_gains(alpha, at, p), beta)
+    assert manoeuvrability(alpha, at, beta, p) == pytest.approx(expected)
+    # the brute force's kernel computes the same rho: it checks each winner with the model
+    assert any(found is not None for found in best_configurations(beta, step_deg=5.0, p=p._replace(
+        direction_tol=np.deg2rad(2.5))).values())

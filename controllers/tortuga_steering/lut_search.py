@@ -32,15 +32,16 @@ def terms(beta, grid, p):
     """The one- and two-angle tables of the search at beta_d over `grid` (angles, rad).
 
     one[i, k, a]: for thruster i at grid[a], k = cos, sin, moment arm D_i, cos(alpha - beta),
-    |sin(alpha - beta)|, hull attenuation. pair[i, j, a, b]: attenuation of T_i (at grid[a]) by
+    |sin(alpha - beta)|, hull attenuation, |sin|, |cos| (the last two for eq. 9's readings of rho). pair[i, j, a, b]: attenuation of T_i (at grid[a]) by
     T_j (at grid[b]).
     """
     x, y = positions(p)
     theta, phi = tandem_angles(p), hull_angles(p)
-    one = np.empty((N_THRUSTERS, 6, grid.size))
+    one = np.empty((N_THRUSTERS, 8, grid.size))
     for i in range(N_THRUSTERS):
         one[i] = [np.cos(grid), np.sin(grid), x[i] * np.sin(grid) - y[i] * np.cos(grid),
-                  np.cos(grid - beta), np.abs(np.sin(grid - beta)), hull_attenuation(grid, phi[i], p)]
+                  np.cos(grid - beta), np.abs(np.sin(grid - beta)), hull_attenuation(grid, phi[i], p),
+                  np.abs(np.sin(grid)), np.abs(np.cos(grid))]
     pair = np.zeros((N_THRUSTERS, N_THRUSTERS, grid.size, grid.size))
     for i in range(N_THRUSTERS):
         for j in range(N_THRUSTERS):
@@ -50,7 +51,7 @@ def terms(beta, grid, p):
 
 
 @numba.njit(parallel=True, cache=True)
-def _search(one, pair, beta, rho_mins, D_u, D_v, f_max, gamma_d, tol):
+def _search(one, pair, beta, rho_mins, D_u, D_v, f_max, gamma_d, tol, reading):
     n = one.shape[2]
     n_rho = rho_mins.size
     best = np.full((n, n_rho), -np.inf)
@@ -72,6 +73,8 @@ def _search(one, pair, beta, rho_mins, D_u, D_v, f_max, gamma_d, tol):
                     moment = 0.0
                     along = 0.0
                     across = 0.0
+                    gl_x = 0.0
+                    gl_y = 0.0
                     for i in range(4):
                         at = 1.0 - one[i, 5, idx[i]]
                         for j in range(4):
@@ -82,6 +85,8 @@ def _search(one, pair, beta, rho_mins, D_u, D_v, f_max, gamma_d, tol):
                         moment += at * one[i, 2, idx[i]]
                         along += at * one[i, 3, idx[i]]
                         across += abs(at * one[i, 4, idx[i]])
+                        gl_x += abs(at) * one[i, 6, idx[i]]
+                        gl_y += abs(at) * one[i, 7, idx[i]]
                     G_x /= D_u
                     G_y /= D_v
                     err = np.arctan2(G_y, G_x) - beta
@@ -89,7 +94,11 @@ def _search(one, pair, beta, rho_mins, D_u, D_v, f_max, gamma_d, tol):
                     if abs(err) > tol or abs(f_max * moment) > gamma_d:
                         continue
                     v_g = G_x * cb + G_y * sb
-                    rho = (across / D_t) / (along / D_l)
+                    if reading == 0:
+                        rho = (across / D_t) / (along / D_l)
+                    else:  # eq. 9 as printed (1) or with '-' (2)
+                        sign = 1.0 if reading == 1 else -1.0
+                        rho = abs(gl_x / D_u * cb + sign * gl_y / D_v * sb) / v_g
                     for k in range(n_rho):
                         if rho >= rho_mins[k] and v_g > best[a, k]:
                             best[a, k] = v_g
@@ -104,7 +113,7 @@ def best_configurations(beta, rho_mins=RHO_MINS, step_deg=1.0, p=TortugaParams()
     grid = beta + np.deg2rad(np.arange(-60.0, 60.0 + step_deg / 2, step_deg))
     one, pair = terms(beta, grid, p)
     best, where = _search(one, pair, beta, np.asarray(rho_mins, dtype=float), p.D_u, p.D_v, p.f_max,
-                          p.gamma_d, p.direction_tol)
+                          p.gamma_d, p.direction_tol, int(p.rho_reading))
     result = {}
     for k, rho_min in enumerate(rho_mins):
         a = int(np.argmax(best[:, k]))

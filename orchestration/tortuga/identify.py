@@ -5,9 +5,10 @@ the project's own brute force (a coarse grid during the fit) and COBYLA.
 
 The unknowns: the thruster offsets a, b, the sway damping D_v (D_u fixed: Table 1's ratios are
 scaled by D_u / D_v), the tandem interaction max_at, delta and the hull interaction
-max_at_hull, delta_hull. The readings of the paper's typos that are fitted apart: which gain
-(`Gains.paper` or `Gains.linear_programme`). The residuals are in the paper's numbering (its
-T1 .. T4 are T2, T1, T4, T3 here).
+max_at_hull, delta_hull. The readings of the paper's typos that are fitted apart, named
+"GAIN:RHO": the gain (`Gains.paper` or `Gains.linear_programme`) and eq. 9's rho (`physical`,
+`eq9` as printed, `eq9-minus` with '-' for its '+'; TortugaParams.rho_reading). The residuals
+are in the paper's numbering (its T1 .. T4 are T2, T1, T4, T3 here).
 """
 
 import json
@@ -39,7 +40,16 @@ MEAN_GAIN = 42.6  # %, over the whole LUT
 FITTED = ("a", "b", "D_v", "max_at", "delta", "max_at_hull", "delta_hull")
 BOUNDS = {"a": (0.1, 0.6), "b": (0.1, 0.6), "D_v": (20.0, 180.0), "max_at": (0.0, 0.9), "delta": (0.05, 0.8),
           "max_at_hull": (0.0, 0.9), "delta_hull": (0.05, 0.8)}
-READINGS = ("paper", "linear_programme")
+RHO_READINGS = {"physical": 0.0, "eq9": 1.0, "eq9-minus": 2.0}
+READINGS = tuple(f"{gain}:{rho}" for gain in ("paper", "linear_programme") for rho in RHO_READINGS)
+
+
+def parse_reading(reading):
+    """(gain attribute of `Gains`, rho_reading) of a "GAIN:RHO" name; ValueError naming it."""
+    if reading not in READINGS:
+        raise ValueError(f"reading {reading!r}: expected one of {', '.join(READINGS)}")
+    gain, rho = reading.split(":")
+    return gain, RHO_READINGS[rho]
 # what one residual is worth in the objective: 5 deg of a Table 1 angle, 5 points of gain, 1 deg of Table 2
 SCALE = {"angle": 5.0, "gain": 5.0, "table2": 1.0}
 MISSING = 60.0  # deg or points charged for a cell the grid finds no configuration for
@@ -56,8 +66,10 @@ def _wrap_deg(d):
     return (np.asarray(d, dtype=float) + 180.0) % 360.0 - 180.0
 
 
-def residuals(p, reading="paper", step_deg=1.0, tolerance_deg=None):
-    """Every published number's residual for data p (our - paper)."""
+def residuals(p, reading="paper:physical", step_deg=1.0, tolerance_deg=None):
+    """Every published number's residual for data p (our - paper) under a "GAIN:RHO" reading."""
+    gain_name, rho_reading = parse_reading(reading)
+    p = p._replace(rho_reading=rho_reading)
     if tolerance_deg is not None:
         p = p._replace(direction_tol=np.deg2rad(tolerance_deg))
     table = {"beta_deg": np.asarray(BETAS_DEG, float), "rho_min": np.asarray(RHO_MINS, float),
@@ -68,7 +80,7 @@ def residuals(p, reading="paper", step_deg=1.0, tolerance_deg=None):
         for r, found in enumerate(best_configurations(beta, RHO_MINS, step_deg, p).values()):
             if found is not None:
                 table["alpha"][k, r] = found[0]
-                gains[k, r] = getattr(gain_over_vectored(found[0], beta, p), reading)
+                gains[k, r] = getattr(gain_over_vectored(found[0], beta, p), gain_name)
     angles, gain_residuals = {}, {}
     for beta_deg, rows in TABLE_1.items():
         k = list(BETAS_DEG).index(beta_deg)
@@ -123,7 +135,8 @@ def fit(reading, start=TortugaParams(), step_deg=3.0, maxiter=60, progress=print
 
     x0 = np.array([getattr(start, name) for name in FITTED])
     result = minimize(cost, x0, method="Nelder-Mead", options={"maxiter": maxiter, "xatol": 1e-3, "fatol": 1e-3})
-    return Fit(reading, _params(result.x, start), float(result.fun), count[0])
+    fitted = _params(result.x, start)._replace(rho_reading=parse_reading(reading)[1])
+    return Fit(reading, fitted, float(result.fun), count[0])
 
 
 def report(res):
