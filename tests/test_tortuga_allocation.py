@@ -128,6 +128,7 @@ def test_eq9_readings_of_rho(reading, sign):
     at = attenuations(alpha, p)
     gl_x, gl_y = np.sum(np.abs(at * np.sin(alpha))) / p.D_u, np.sum(np.abs(at * np.cos(alpha))) / p.D_v
     expected = abs(gl_x * np.cos(beta) + sign * gl_y * np.sin(beta)) / velocity_gain(*velocity_gains(alpha, at, p), beta)
+    assert 0 < beta < np.pi / 2  # as printed there; |cos|, |sin| beyond
     assert manoeuvrability(alpha, at, beta, p) == pytest.approx(expected)
     # the brute force's kernel computes the same rho: it checks each winner with the model
     assert any(found is not None for found in best_configurations(beta, step_deg=5.0, p=p._replace(

@@ -98,7 +98,7 @@ def _search(one, pair, beta, rho_mins, D_u, D_v, f_max, gamma_d, tol, reading):
                         rho = (across / D_t) / (along / D_l)
                     else:  # eq. 9 as printed (1) or with '-' (2)
                         sign = 1.0 if reading == 1 else -1.0
-                        rho = abs(gl_x / D_u * cb + sign * gl_y / D_v * sb) / v_g
+                        rho = abs(gl_x / D_u * abs(cb) + sign * gl_y / D_v * abs(sb)) / v_g
                     for k in range(n_rho):
                         if rho >= rho_mins[k] and v_g > best[a, k]:
                             best[a, k] = v_g

@@ -131,15 +131,17 @@ def manoeuvrability(alpha, at, beta, p):
     rho = (sum |At_i sin(alpha_i - beta)| / D_t) / (sum At_i cos(alpha_i - beta) / D_l), with
     D_l, D_t the damping along and across beta_d; with D_u = D_v, rho = tan p for Table 1's
     alpha = (p, -p, p, -p) at beta_d = 0. With p.rho_reading 1 or 2, eq. 9 as printed,
-    |Gl_x cos(beta) +- Gl_y sin(beta)| / V_g, Gl_x = sum |At_i sin(alpha_i)| / D_u,
-    Gl_y = sum |At_i cos(alpha_i)| / D_v.
+    |Gl_x |cos(beta)| +- Gl_y |sin(beta)|| / V_g, Gl_x = sum |At_i sin(alpha_i)| / D_u,
+    Gl_y = sum |At_i cos(alpha_i)| / D_v (the absolute values of beta's cosine and sine keep the
+    vehicle's mirror symmetries, which the LUT relies on beyond [0, 90] deg).
     """
     c, s = np.cos(beta), np.sin(beta)
     if p.rho_reading:  # eq. 9 as printed (1) or with '-' for its '+' (2)
         Gl_x = np.sum(np.abs(at * np.sin(alpha)), axis=-1) / p.D_u
         Gl_y = np.sum(np.abs(at * np.cos(alpha)), axis=-1) / p.D_v
         sign = 1.0 if p.rho_reading == 1 else -1.0
-        return np.abs(Gl_x * c + sign * Gl_y * s) / velocity_gain(*velocity_gains(alpha, at, p), beta)
+        # |cos|, |sin|: as printed on Table 1's beta_d in [0, 90] deg, and mirror-symmetric beyond
+        return np.abs(Gl_x * np.abs(c) + sign * Gl_y * np.abs(s)) / velocity_gain(*velocity_gains(alpha, at, p), beta)
     D_l = 1.0 / (c * c / p.D_u + s * s / p.D_v)
     D_t = 1.0 / (s * s / p.D_u + c * c / p.D_v)
     across = np.sum(np.abs(at * np.sin(alpha - beta)), axis=-1) / D_t
