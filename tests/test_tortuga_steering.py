@@ -138,3 +138,7 @@ def test_shipped_lut_gives_table_1_at_beta_0_within_1_deg_and_half_a_point():
         ours = np.rad2deg(table["alpha"][k, r])[PAPER_ORDER]
         assert np.max(np.abs(ours - angles)) <= 1.0 + 1e-9, (table["rho_min"][r], ours)
         assert 100 * table["gain"][k, r] == pytest.approx(gain, abs=0.5)
+
+
+def test_shipped_lut_mean_gain_is_within_5_points_of_the_papers():
+    assert 100 * np.nanmean(lut.load()["gain"]) == pytest.approx(42.6, abs=5.0)
