@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -271,8 +272,18 @@ def cmd_serve(args):
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse takes any argument that starts with '-' and is not one negative number for an
+    option, so `--ic -86,-19,1.5708` failed; a list of numbers is a value here too. Subparsers
+    are made by this class as well."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = re.compile(r"^-\.?\d[\d.eE+\-,]*$")
+
+
 def build_parser():
-    parser = argparse.ArgumentParser(prog="seacosim", description=__doc__)
+    parser = _Parser(prog="seacosim", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="one MEDUSA homing run from an initial condition")

@@ -67,6 +67,19 @@ def test_cli_reports_bad_input(argv, name, capsys):
     assert name in capsys.readouterr().err
 
 
+def test_cli_takes_an_initial_condition_with_negative_numbers(capsys):
+    from seacosim.cli import main
+
+    # point A of section 4.4.2; argparse alone reads "-86,..." as an option (only --ic=-86,... worked)
+    runs = []
+    for ic in (["--ic", "-86,-19,1.5708"], ["--ic=-86,-19,1.5708"]):
+        assert main(["simulate", "--law", "fourier", "--lambda", "0.05", *ic, "--tf", "10", "--json"]) == 0
+        runs.append(json.loads(capsys.readouterr().out))
+    assert runs[0] == runs[1]
+    assert runs[0]["J_ISE"] == pytest.approx(10 * (86**2 + 19**2), rel=0.05)  # 10 s about 88 m away
+    assert main(["simulate", "--law", "fourier", "--lambda", "0.05", "--ic", "-1e-3,-2,0", "--tf", "1"]) == 0
+
+
 def test_cli_json_output():
     done = subprocess.run(
         [sys.executable, "-m", "seacosim.cli", "simulate", "--law", "fourier", "--lambda", "0.05",
