@@ -28,23 +28,37 @@ def run_system(system_path, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, out
     not. With `output`, the events applied also go to <output>.events.csv."""
     with open_system(resolve_system(system_path), fmu_dir) as system:
         apply_overrides(system, sets)
-        events = None
-        if scenario is not None:
-            loaded = load_scenario(scenario)
-            stop = stop_time if stop_time is not None else system.stop_time
-            check_scenario(loaded, system, system.start_time, stop if stop is not None else float("inf"))
-            events = ScenarioRun(loaded)
-        for warning in system.warnings:
-            print(f"warning: {warning}")
-        if output:
-            Path(output).parent.mkdir(parents=True, exist_ok=True)
-        try:
-            columns, rows = run(system, algorithm, stop_time=stop_time, step_size=step_size, output=output,
-                                scenario=events)
-        finally:
-            if output and events is not None:
-                write_events(Path(output).with_suffix(".events.csv"), events.log)
-    return RunResult(system, columns, rows, events.log if events is not None else [])
+        loaded = checked_scenario(scenario, system, stop_time)
+        columns, rows, events = logged_run(system, algorithm, loaded, output, stop_time=stop_time,
+                                           step_size=step_size)
+    return RunResult(system, columns, rows, events)
+
+
+def checked_scenario(path, system, stop_time, remote=()):
+    """The scenario file at `path` checked against `system` for a run to `stop_time` (default the
+    system's); None without a file."""
+    if path is None:
+        return None
+    loaded = load_scenario(path)
+    stop = stop_time if stop_time is not None else system.stop_time
+    check_scenario(loaded, system, system.start_time, stop if stop is not None else float("inf"), remote)
+    return loaded
+
+
+def logged_run(system, algorithm, scenario, output=None, **options):
+    """`master.run` with a loaded scenario's events (None: none), which go to <output>.events.csv
+    however the run ends; returns (columns, rows, the events applied)."""
+    for warning in system.warnings:
+        print(f"warning: {warning}")
+    events = ScenarioRun(scenario) if scenario is not None else None
+    if output:
+        Path(output).parent.mkdir(parents=True, exist_ok=True)
+    try:
+        columns, rows = run(system, algorithm, output=output, scenario=events, **options)
+    finally:
+        if output and events is not None:
+            write_events(Path(output).with_suffix(".events.csv"), events.log)
+    return columns, rows, events.log if events is not None else []
 
 
 def write_events(path, log):

@@ -7,11 +7,11 @@ import json
 from pathlib import Path
 
 from . import wire
-from .cosim import DEFAULT_FMUS, write_events
-from .master import JACOBI, Instance, run
+from .cosim import DEFAULT_FMUS, checked_scenario, logged_run
+from .master import JACOBI, Instance
 from .realtime import Pacer
 from .remote import RemoteInstance
-from .scenario import Link, ScenarioRun, check_scenario, load_scenario
+from .scenario import Link
 from .shipped import resolve_system
 from .system import SystemFileError, apply_overrides, open_system
 
@@ -47,10 +47,7 @@ def run_hil(system_path, remotes=(), factor=1.0, scenario=None, output=None, sto
                 raise SystemFileError(f"--set {assignment!r}: {assignment.partition('.')[0]} is remote; its "
                                       "parameters are set where it is served")
         apply_overrides(system, sets)
-        loaded = load_scenario(scenario) if scenario else None
-        stop = stop_time if stop_time is not None else system.stop_time
-        if loaded is not None:
-            check_scenario(loaded, system, system.start_time, stop, remote=set(remotes))
+        loaded = checked_scenario(scenario, system, stop_time, remote=set(remotes))
         if port_map:
             Path(port_map).write_text(json.dumps({name: wire.port_map(system.components[name].model, name)
                                                   for name in remotes}, indent=2) + "\n")
@@ -68,16 +65,9 @@ def run_hil(system_path, remotes=(), factor=1.0, scenario=None, output=None, sto
                                                               seed=loaded.seed if loaded else 0, deadline=wait)
             return remote_instances[component.name]
 
-        events = ScenarioRun(loaded) if loaded is not None else None
-        if output:
-            Path(output).parent.mkdir(parents=True, exist_ok=True)
-        try:
-            columns, rows = run(system, JACOBI, stop_time=stop_time, output=output, scenario=events, pacer=pacer,
-                                instance_factory=instance)
-        finally:
-            if output and events is not None:
-                write_events(Path(output).with_suffix(".events.csv"), events.log)
+        columns, rows, events = logged_run(system, JACOBI, loaded, output, stop_time=stop_time, pacer=pacer,
+                                           instance_factory=instance)
     report = pacer.report(len(rows))
     report["links"] = {name: inst.report() for name, inst in remote_instances.items()}
-    report["events"] = events.log if events is not None else []
+    report["events"] = events
     return columns, rows, report

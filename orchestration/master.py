@@ -195,6 +195,7 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
     inputs_of = {name: [] for name in system.components}
     for c in system.connections:
         inputs_of[c.target].append(c)
+    input_names = {name: [c.input for c in links] for name, links in inputs_of.items()}
     n_steps = round((stop - start) / h)
     instances = {}
     rows = []
@@ -223,7 +224,7 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
                 outputs[name] = _call(instances[name], t, instances[name].get_outputs)
             for name in order:
                 inst = instances[name]
-                names = [c.input for c in inputs_of[name]]
+                names = input_names[name]
                 values = [outputs[c.source][c.output] for c in inputs_of[name]]
                 if scenario is not None:
                     names, values = scenario.values_for(name, t, names, values)
