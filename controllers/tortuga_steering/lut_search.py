@@ -131,11 +131,11 @@ def best_configurations(beta, rho_mins=RHO_MINS, step_deg=1.0, p=TortugaParams()
     return result
 
 
-def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_MINS, progress=True):
-    """The LUT over beta_d in [0, 90] deg and rho_min: a dict of arrays (see `save`). A cell
-    with no feasible configuration on the grid is filled by `fill_cell` and named in the
-    table's "filled" list: first a search of that beta_d on the 1-degree grid, then
-    `fill_cell`."""
+def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_MINS, progress=True, fill=True):
+    """The LUT over beta_d in [0, 90] deg and rho_min: a dict of arrays (see `save`). With
+    `fill`, a cell with no feasible configuration on the grid is filled and named in the table's
+    "filled" list: first a search of that beta_d on the 1-degree grid, then `fill_cell`;
+    without, it stays NaN."""
     from tqdm import tqdm
 
     n_b, n_r = len(betas_deg), len(rho_mins)
@@ -147,7 +147,7 @@ def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_
             if found is not None:
                 alpha[k, r], v_g[k, r] = found
     filled = []
-    for k in sorted(set(np.nonzero(np.isnan(v_g))[0])):  # a finer grid first: the paper's 1 deg
+    for k in sorted(set(np.nonzero(np.isnan(v_g))[0])) if fill else ():  # a finer grid first: the paper's 1 deg
         missing = [r for r in range(n_r) if np.isnan(v_g[k, r])]
         if step_deg > FINE_STEP_DEG:
             finer = best_configurations(np.deg2rad(betas_deg[k]), [rho_mins[r] for r in missing], FINE_STEP_DEG, p)
@@ -156,7 +156,7 @@ def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_
                     alpha[k, r], v_g[k, r] = found
                     filled.append((float(betas_deg[k]), float(rho_mins[r]),
                                    f"none on the {step_deg:g}-degree grid: filled by the {FINE_STEP_DEG:g}-degree search"))
-    for k, r in zip(*np.nonzero(np.isnan(v_g))):
+    for k, r in zip(*np.nonzero(np.isnan(v_g))) if fill else ():
         found, how = fill_cell(alpha, v_g, np.asarray(betas_deg, float), k, r, rho_mins[r], p)
         filled.append((float(betas_deg[k]), float(rho_mins[r]), how))
         if found is not None:

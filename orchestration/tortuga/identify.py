@@ -18,9 +18,9 @@ import numpy as np
 from scipy.optimize import minimize
 
 from ...controllers.tortuga_steering.lut import BETAS_DEG, RHO_MINS, lookup
-from ...controllers.tortuga_steering.lut_search import best_configurations
+from ...controllers.tortuga_steering.lut_search import generate
 from ...controllers.tortuga_steering.online import solve
-from ...fmus.tortuga_allocation.model import TortugaParams, gain_over_vectored
+from ...fmus.tortuga_allocation.model import TortugaParams
 
 PAPER_ORDER = [1, 0, 3, 2]  # the paper's T1 .. T4 are T2, T1, T4, T3 here
 TABLE_1 = {  # beta_d (deg): per rho_min 0.2 .. 1.0, (alpha_1 .. alpha_4 in deg, gain in %), paper 2, Table 1
@@ -41,6 +41,7 @@ FITTED = ("a", "b", "D_v", "max_at", "delta", "max_at_hull", "delta_hull")
 BOUNDS = {"a": (0.1, 0.6), "b": (0.1, 0.6), "D_v": (20.0, 180.0), "max_at": (0.0, 0.9), "delta": (0.05, 0.8),
           "max_at_hull": (0.0, 0.9), "delta_hull": (0.05, 0.8)}
 RHO_READINGS = {"physical": 0.0, "eq9": 1.0, "eq9-minus": 2.0}
+GAIN_COLUMNS = {"paper": "gain", "linear_programme": "lp_gain"}  # the LUT's column of each gain reading
 READINGS = tuple(f"{gain}:{rho}" for gain in ("paper", "linear_programme") for rho in RHO_READINGS)
 
 
@@ -72,15 +73,8 @@ def residuals(p, reading="paper:physical", step_deg=1.0, tolerance_deg=None):
     p = p._replace(rho_reading=rho_reading)
     if tolerance_deg is not None:
         p = p._replace(direction_tol=np.deg2rad(tolerance_deg))
-    table = {"beta_deg": np.asarray(BETAS_DEG, float), "rho_min": np.asarray(RHO_MINS, float),
-             "alpha": np.full((len(BETAS_DEG), len(RHO_MINS), 4), np.nan)}
-    gains = np.full((len(BETAS_DEG), len(RHO_MINS)), np.nan)
-    for k, beta_deg in enumerate(BETAS_DEG):
-        beta = np.deg2rad(beta_deg)
-        for r, found in enumerate(best_configurations(beta, RHO_MINS, step_deg, p).values()):
-            if found is not None:
-                table["alpha"][k, r] = found[0]
-                gains[k, r] = getattr(gain_over_vectored(found[0], beta, p), gain_name)
+    table = generate(step_deg, p, progress=False, fill=False)  # an empty cell is a residual of its own
+    gains = table[GAIN_COLUMNS[gain_name]]
     angles, gain_residuals = {}, {}
     for beta_deg, rows in TABLE_1.items():
         k = list(BETAS_DEG).index(beta_deg)

@@ -26,6 +26,15 @@ def _angles(columns, data, system):
     return np.tile(fixed, (len(data), 1))
 
 
+def _speed_along(columns, data, system):
+    """(beta_d in the body frame, the speed along it) over a run: what the velocity controller
+    asks for, and the plant's u, v projected on it."""
+    names = _names(system)
+    plant, beta_body = names["TortugaPlant"], data[:, columns.index(f"{names['TortugaVelocity']}.beta_d_out")]
+    u, v = data[:, columns.index(f"{plant}.u")], data[:, columns.index(f"{plant}.v")]
+    return beta_body, u * np.cos(beta_body) + v * np.sin(beta_body)
+
+
 def tortuga_metrics(columns, rows, system):
     """The metrics of a run with a TortugaPlant, or None for another system."""
     names = _names(system)
@@ -35,8 +44,7 @@ def tortuga_metrics(columns, rows, system):
     data = np.array(rows, dtype=float)
     col = lambda name: data[:, columns.index(f"{plant}.{name}")]  # noqa: E731
     psi, u, v = col("psi"), col("u"), col("v")
-    beta_body = data[:, columns.index(f"{controller}.beta_d_out")]
-    along = u * np.cos(beta_body) + v * np.sin(beta_body)
+    beta_body, along = _speed_along(columns, data, system)
     velocity = system.components[controller]
     start = {var.name: var.start for var in velocity.model.modelVariables}
     psi_d = float(velocity.parameters.get("psi_d", start["psi_d"]))
@@ -76,12 +84,11 @@ def plot_run(columns, rows, system, path):
     import matplotlib.pyplot as plt
 
     names = _names(system)
-    plant, controller = names["TortugaPlant"], names["TortugaVelocity"]
+    plant = names["TortugaPlant"]
     data = np.array(rows, dtype=float)
     t = data[:, 0]
     col = lambda name: data[:, columns.index(name)]  # noqa: E731
-    beta_body = col(f"{controller}.beta_d_out")
-    along = col(f"{plant}.u") * np.cos(beta_body) + col(f"{plant}.v") * np.sin(beta_body)
+    _, along = _speed_along(columns, data, system)
     fig, (track, angles, speed) = plt.subplots(1, 3, figsize=(15, 4.5), layout="constrained")
     track.plot(col(f"{plant}.x"), col(f"{plant}.y"))
     track.set(xlabel="x (m)", ylabel="y (m)", title=f"{system.name}: track", aspect="equal")
