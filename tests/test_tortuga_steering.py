@@ -5,7 +5,7 @@ import pytest
 
 from seacosim.controllers.tortuga_steering import lut, lut_search
 from seacosim.controllers.tortuga_steering.online import TOLERANCES, evaluate, solve, within_tolerances
-from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible
+from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible, wrap
 
 TABLE_1_BETA_0 = {0.2: 38.6, 0.4: 31.1, 0.6: 21.2, 0.8: 9.9, 1.0: 0.0}
 
@@ -142,3 +142,12 @@ def test_shipped_lut_gives_table_1_at_beta_0_within_1_deg_and_half_a_point():
 
 def test_shipped_lut_mean_gain_is_within_5_points_of_the_papers():
     assert 100 * np.nanmean(lut.load()["gain"]) == pytest.approx(42.6, abs=5.0)
+
+
+def test_isres_takes_a_lut_start_from_outside_its_box():
+    table, p = lut.load(), TortugaParams()
+    beta = np.deg2rad(-114.0)  # its nearest entry, mirrored from beta_d 70, has a thruster 63 deg off
+    start = lut.lookup(table, beta, 1.0)
+    assert np.any(np.abs(wrap(start - beta)) > np.deg2rad(60.0))
+    result = solve(beta, 1.0, start, p, "isres", maxtime=0.2)
+    assert result.alpha.shape == (4,)

@@ -93,8 +93,10 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
 
     opt.set_min_objective(f)
     opt.add_inequality_mconstraint(g, list(TOLERANCES / 10))
-    opt.set_lower_bounds(beta - SEARCH_HALF_WIDTH - np.pi * (algorithm != "isres"))
-    opt.set_upper_bounds(beta + SEARCH_HALF_WIDTH + np.pi * (algorithm != "isres"))
+    lower = beta - SEARCH_HALF_WIDTH - np.pi * (algorithm != "isres")
+    upper = beta + SEARCH_HALF_WIDTH + np.pi * (algorithm != "isres")
+    opt.set_lower_bounds(lower)
+    opt.set_upper_bounds(upper)
     opt.set_xtol_abs(xtol)
     opt.set_maxeval(maxeval)
     if maxtime:
@@ -103,7 +105,9 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
         nlopt.srand(seed)
         opt.set_population(300)
     try:
-        alpha = opt.optimize(start)
+        # ISRES searches the LUT's box, beta_d +- 60 deg, which a LUT entry of a neighbouring
+        # beta_d may leave: NLopt refuses a start outside its bounds
+        alpha = opt.optimize(np.clip(start, lower, upper))
     except (nlopt.RoundoffLimited, RuntimeError, ValueError):
         alpha = start
     v_g, ok = within_tolerances(alpha, beta, rho_min, p)
