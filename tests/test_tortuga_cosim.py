@@ -42,7 +42,7 @@ def test_steering_gain_in_cosimulation_is_what_the_allocation_predicts(beta_deg,
     measured = steered / vectored - 1
     print(f"\nbeta_d {beta_deg:.0f} deg, rho_min {rho_min}: steady speed {steered:.4f} vs vectored {vectored:.4f} m/s, "
           f"gain {100 * measured:.2f} % (allocation predicts {100 * predicted:.2f} %)")
-    assert measured == pytest.approx(predicted, abs=0.02)
+    assert measured == pytest.approx(predicted, abs=1e-4)  # 0.01 points
     if (beta_deg, rho_min) == (0.0, 1.0):  # the vectored layout is the optimum there (paper 2, Table 1)
         assert measured == pytest.approx(0.0, abs=1e-6)
     else:

@@ -16,8 +16,10 @@ from ...parameters import param
 
 
 class VelocityGains(NamedTuple):
-    K_u: param("kg/s", "gain K_u on the surge speed error", min=0.0) = 120.0
-    K_v: param("kg/s", "gain K_v on the sway speed error", min=0.0) = 120.0
+    # twice each axis's damping: with K_v / K_u = D_v / D_u the feedback scales both axes alike, so
+    # that at thrust saturation the steady velocity still points along beta_d
+    K_u: param("kg/s", "gain K_u on the surge speed error", min=0.0) = 2.0 * VEHICLE.D_u
+    K_v: param("kg/s", "gain K_v on the sway speed error", min=0.0) = 2.0 * VEHICLE.D_v
     K_psi: param("N.m/rad", "gain K_psi on the heading error", min=0.0) = 40.0
     K_r: param("N.m.s/rad", "gain K_r on the yaw rate", min=0.0) = 10.0
     D_u: same_as("D_u") = VEHICLE.D_u  # the vehicle's damping, used as feed-forward
