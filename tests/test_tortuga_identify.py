@@ -1,21 +1,23 @@
 """The identification of the Tortuga data from paper 2's tables: every published number gets a
 residual, the fit never ends worse than its start, and the command writes a parameter set."""
 
+import itertools
 import json
 
 import numpy as np
 import pytest
 
 from seacosim.cli import main
-from seacosim.fmus.tortuga_allocation.model import TortugaParams
+from seacosim.fmus.tortuga_allocation.model import TortugaParams, torque
 from seacosim.orchestration.tortuga import identify
 
 
 def test_every_published_number_has_a_residual():
     res = identify.residuals(TortugaParams(), "paper:physical", step_deg=5.0, tolerance_deg=2.5)
     assert set(res.table1_angles) == set(res.table1_gains) == {(b, r) for b in (0.0, 50.0) for r in identify.RHO_MINS}
-    assert set(res.table2) == set(range(1, 11))
-    assert all(v.shape == (4,) and np.all(np.isfinite(v)) for v in [*res.table1_angles.values(), *res.table2.values()])
+    assert set(res.table2) == set(res.table2_from_lut) == set(range(1, 11)) and set(res.table2_start) == {0.0, 10.0}
+    assert all(v.shape == (4,) and np.all(np.isfinite(v))
+               for v in [*res.table1_angles.values(), *res.table2.values(), *res.table2_start.values()])
     assert np.isfinite(res.mean_gain) and np.isfinite(identify.objective(res))
 
 
@@ -36,3 +38,25 @@ def test_fit_never_ends_worse_than_its_start_and_the_command_writes_the_set(tmp_
     assert data["reading"] == "linear_programme:physical" and set(identify.FITTED) <= set(data["params"])
     assert len(data["residuals"]["table1_angles_deg"]) == 10 and len(data["residuals"]["table2_deg"]) == 10
     assert main(["tortuga-identify", "--readings", "nonsense"]) == 2
+
+
+def test_no_rectangle_makes_table_1s_beta_50_layouts_torque_free():
+    """Why the beta_d = 50 rows are out of reach (README): eq. 8 bounds the torque at full thrust by
+    1e-3 N m, and the paper's layouts for rho_min 0.4 / 0.6 and 0.8 / 1.0 (no jet on another
+    thruster or the hull there, At = 1) are torque-free for no rectangle (a, b): the torque is
+    a A - b B, and in every numbering of the paper's T1 .. T4 onto the corners the a / b = B / A
+    the two need are of opposite sign or more than a factor 1.5 apart."""
+    free = TortugaParams(max_at=0.0, max_at_hull=0.0)
+    layouts = [np.deg2rad(np.array(identify.TABLE_1[50.0][r][:4], dtype=float)) for r in (1, 3)]
+    for corners in itertools.permutations(range(4)):  # the paper's T_k at our corner corners[k]
+        ratios = []
+        for paper_alpha in layouts:
+            alpha = np.empty(4)
+            alpha[list(corners)] = paper_alpha
+            A = torque(alpha, np.ones(4), free._replace(a=1.0, b=0.0)) / free.f_max
+            B = -torque(alpha, np.ones(4), free._replace(a=0.0, b=1.0)) / free.f_max
+            ratios.append(B / A)
+        assert min(ratios) < 0 or max(ratios) / min(ratios) > 1.5, (corners, ratios)
+    shipped = TortugaParams()
+    ours = [alpha[np.argsort(identify.PAPER_ORDER)] for alpha in layouts]
+    assert all(abs(torque(alpha, np.ones(4), shipped)) > 4.0 for alpha in ours)  # N m, against 1e-3

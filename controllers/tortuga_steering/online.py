@@ -66,8 +66,13 @@ def gradients(alpha, beta, p):
 
 def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7, maxeval=2000, maxtime=None,
           seed=0):
-    """Maximise V_g over alpha subject to problem (11)'s constraints, from `start` (rad)."""
+    """Maximise V_g over alpha subject to problem (11)'s constraints, from `start` (rad).
+
+    The direction constraint is eq. 7's equality (to NLopt's tolerance): p.direction_tol is the
+    slack a finite grid needs, which the LUT's start is held to, and which continuous angles do
+    not need (with it, the solver trades direction for speed)."""
     start = beta + wrap(np.asarray(start, dtype=float) - beta)  # the branch of each angle nearest beta_d
+    grid, p = p, p._replace(direction_tol=0.0)
     t0 = time.perf_counter()
     opt = nlopt.opt(ALGORITHMS[algorithm], start.size)
     count = [0]
@@ -111,7 +116,7 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
     except (nlopt.RoundoffLimited, RuntimeError, ValueError):
         alpha = start
     v_g, ok = within_tolerances(alpha, beta, rho_min, p)
-    v0, ok0 = within_tolerances(start, beta, rho_min, p)
+    v0, ok0 = within_tolerances(start, beta, rho_min, grid)
     if (not ok and ok0) or (ok and ok0 and v_g < v0):
         return Solution(start, float(v0), bool(ok0), False, count[0], time.perf_counter() - t0)
     return Solution(alpha, float(v_g), bool(ok), bool(ok), count[0], time.perf_counter() - t0)

@@ -1,6 +1,7 @@
 """Fit the Tortuga data the paper does not give to paper 2's published results (`seacosim
 tortuga-identify`): Table 1 (beta_d = 0 and 50 deg, every rho_min: angles and gains), Table 2
-(COBYLA from the LUT, beta_d = 1 .. 10 deg, rho_min = 1: angles) and the +42.6 % mean gain, with
+(COBYLA from its alpha_init column, beta_d = 1 .. 10 deg, rho_min = 1: angles; the column itself
+against this LUT) and the +42.6 % mean gain, with
 the project's own brute force (a coarse grid during the fit) and COBYLA.
 
 The unknowns: the thruster offsets a, b, the sway damping D_v (D_u fixed: Table 1's ratios are
@@ -36,6 +37,9 @@ TABLE_2 = {  # beta_d (deg): COBYLA's alpha (deg), rho_min = 1, paper 2, Table 2
     7: (54.5752, -42.4327, 55.605, -39.7767), 8: (56.5241, -40.3634, 56.4328, -40.5938),
     9: (58.7053, -37.6829, 56.9459, -42.0479), 10: (58.9781, -39.7322, 59.4168, -38.6675),
 }
+# Table 2's alpha_init column: the LUT entries at rho_min = 1 it starts COBYLA from, the 0-degree
+# one up to 5 deg and the 10-degree one from 6 deg
+TABLE_2_START = {0.0: (45, -45, 45, -45), 10.0: (55, -35, 55, -35)}
 MEAN_GAIN = 42.6  # %, over the whole LUT
 FITTED = ("a", "b", "D_v", "max_at", "delta", "max_at_hull", "delta_hull")
 BOUNDS = {"a": (0.1, 0.6), "b": (0.1, 0.6), "D_v": (20.0, 180.0), "max_at": (0.0, 0.9), "delta": (0.05, 0.8),
@@ -59,7 +63,9 @@ MISSING = 60.0  # deg or points charged for a cell the grid finds no configurati
 class Residuals(NamedTuple):
     table1_angles: dict  # (beta_d, rho_min) -> 4 differences, deg
     table1_gains: dict  # (beta_d, rho_min) -> difference, points
-    table2: dict  # beta_d -> 4 differences, deg
+    table2: dict  # beta_d -> 4 differences, deg: COBYLA from Table 2's own alpha_init column
+    table2_start: dict  # beta_d (0, 10) -> 4 differences, deg: this LUT's entry against that column
+    table2_from_lut: dict  # beta_d -> 4 differences, deg: COBYLA from this LUT's entry (the whole chain)
     mean_gain: float  # points
 
 
@@ -83,17 +89,26 @@ def residuals(p, reading="paper:physical", step_deg=1.0, tolerance_deg=None):
             found = np.all(np.isfinite(ours))
             angles[(beta_deg, RHO_MINS[r])] = _wrap_deg(ours - paper) if found else np.full(4, MISSING)
             gain_residuals[(beta_deg, RHO_MINS[r])] = 100 * gains[k, r] - gain if found else MISSING
-    table2 = {}
+    inverse = np.argsort(PAPER_ORDER)
+    published = {b: np.deg2rad(np.asarray(a, dtype=float))[inverse] for b, a in TABLE_2_START.items()}
+    table2_start = {}
+    for beta_deg, paper in TABLE_2_START.items():
+        k = list(BETAS_DEG).index(beta_deg)
+        ours = np.rad2deg(table["alpha"][k, -1])[PAPER_ORDER]
+        table2_start[beta_deg] = _wrap_deg(ours - paper) if np.all(np.isfinite(ours)) else np.full(4, MISSING)
+    table2, table2_from_lut = {}, {}
     for beta_deg, paper in TABLE_2.items():
         beta = np.deg2rad(beta_deg)
+        start = published[0.0 if beta_deg <= 5 else 10.0]
+        table2[beta_deg] = _wrap_deg(np.rad2deg(solve(beta, 1.0, start, p).alpha)[PAPER_ORDER] - paper)
         try:
             start = lookup(table, beta, 1.0)
         except IndexError:  # no row with a configuration at rho_min = 1
-            table2[beta_deg] = np.full(4, MISSING)
+            table2_from_lut[beta_deg] = np.full(4, MISSING)
             continue
-        table2[beta_deg] = _wrap_deg(np.rad2deg(solve(beta, 1.0, start, p).alpha)[PAPER_ORDER] - paper)
+        table2_from_lut[beta_deg] = _wrap_deg(np.rad2deg(solve(beta, 1.0, start, p).alpha)[PAPER_ORDER] - paper)
     mean = 100 * np.nanmean(gains) - MEAN_GAIN if np.any(np.isfinite(gains)) else MISSING
-    return Residuals(angles, gain_residuals, table2, float(mean))
+    return Residuals(angles, gain_residuals, table2, table2_start, table2_from_lut, float(mean))
 
 
 def objective(res):
@@ -101,6 +116,7 @@ def objective(res):
     return float(sum(np.sum(np.square(v / SCALE["angle"])) for v in res.table1_angles.values())
                  + sum((v / SCALE["gain"]) ** 2 for v in res.table1_gains.values())
                  + sum(np.sum(np.square(v / SCALE["table2"])) for v in res.table2.values())
+                 + sum(np.sum(np.square(v / SCALE["angle"])) for v in res.table2_start.values())
                  + (res.mean_gain / SCALE["gain"]) ** 2)
 
 
@@ -139,19 +155,27 @@ def report(res):
     for (beta, rho), d in res.table1_angles.items():
         lines.append(f"  beta_d {beta:4.0f} deg, rho_min {rho:.1f}: angles {np.round(d, 1)} deg, "
                      f"gain {res.table1_gains[(beta, rho)]:+.1f} points")
-    rms = np.sqrt(np.mean(np.square(np.concatenate(list(res.table2.values())))))
-    lines.append(f"Table 2 (COBYLA from the LUT, rho_min 1): RMS {rms:.2f} deg; per beta_d: "
-                 + ", ".join(f"{b}: {np.max(np.abs(d)):.1f}" for b, d in res.table2.items()))
+    for name, values in (("from its own alpha_init column", res.table2), ("from this LUT's entry", res.table2_from_lut)):
+        lines.append(f"Table 2 (COBYLA {name}, rho_min 1): RMS {table2_rms(values):.2f} deg; largest per beta_d: "
+                     + ", ".join(f"{b}: {np.max(np.abs(d)):.1f}" for b, d in values.items()))
+    lines.append("Table 2's alpha_init column (this LUT at rho_min 1): "
+                 + ", ".join(f"beta_d {b:g}: {np.round(d, 1)} deg" for b, d in res.table2_start.items()))
     lines.append(f"mean gain over the LUT: {res.mean_gain:+.1f} points against +{MEAN_GAIN} %")
     return lines
 
 
+def table2_rms(values):
+    return float(np.sqrt(np.mean(np.square(np.concatenate(list(values.values()))))))
+
+
 def write(path, fit_result, res):
-    data = {"reading": fit_result.reading, "objective": fit_result.objective,
+    data = {"reading": fit_result.reading, "objective": objective(res),  # at the final check
             "params": {name: float(v) for name, v in fit_result.params._asdict().items()},
             "residuals": {"table1_angles_deg": {f"{b:g}/{r:g}": list(map(float, d)) for (b, r), d in res.table1_angles.items()},
                           "table1_gains_points": {f"{b:g}/{r:g}": float(d) for (b, r), d in res.table1_gains.items()},
                           "table2_deg": {str(b): list(map(float, d)) for b, d in res.table2.items()},
+                          "table2_alpha_init_deg": {f"{b:g}": list(map(float, d)) for b, d in res.table2_start.items()},
+                          "table2_from_lut_deg": {str(b): list(map(float, d)) for b, d in res.table2_from_lut.items()},
                           "mean_gain_points": res.mean_gain}}
     with open(path, "w") as f:
         json.dump(data, f, indent=2)
