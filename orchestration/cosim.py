@@ -2,6 +2,7 @@
 overrides, an algorithm, a scenario, a result CSV."""
 
 import csv
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,7 +50,7 @@ def logged_run(system, algorithm, scenario, output=None, **options):
     """`master.run` with a loaded scenario's events (None: none), which go to <output>.events.csv
     however the run ends; returns (columns, rows, the events applied)."""
     for warning in system.warnings:
-        print(f"warning: {warning}")
+        print(f"warning: {warning}", file=sys.stderr)  # stdout may be a JSON result
     events = ScenarioRun(scenario) if scenario is not None else None
     if output:
         Path(output).parent.mkdir(parents=True, exist_ok=True)

@@ -10,24 +10,35 @@ Jacobi: every FMU steps on the outputs read at t_i before any input of t_i is se
 with direct feedthrough reaches its consumer one step late. This is what libcosim's fixed-step
 algorithm and fmpy's simulate_ssp do.
 
-An FMU that reports an error stops the run; the rows up to that time are kept and RunError
-names the FMU, the time and the status.
+An FMU that reports an error, or an output that is NaN or infinite, stops the run; the rows up
+to that time are kept and RunError names the FMU, the time and the status or the output.
+
+The run's length must be a whole number of steps: a step size that does not divide it is
+refused before any FMU is instantiated, so no step ends past the stop time.
 """
 
 import csv
+import io
+import math
 import shutil
+import sys
+import time
 
 from ctypes import byref
 
-from fmpy import extract
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
 
+from . import workdirs
+from ..interrupts import check as check_interrupts, deferred
 from .system import SystemFileError
 
 GAUSS_SEIDEL, JACOBI = "gauss-seidel", "jacobi"
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
+
+
+FLUSH_SECONDS = 1.0  # a result CSV is on disk at most this much wall time behind the run
 
 
 class RunError(RuntimeError):
@@ -47,7 +58,7 @@ class Instance:
         self.outputs = [v for v in self.model.modelVariables if v.causality == "output"]
         self.output_vrs = [v.valueReference for v in self.outputs]
         self.log = []
-        self.unzipdir = extract(str(component.fmu))  # its own folder, removed when it is freed
+        self.unzipdir = workdirs.extract(component.fmu, "fmu", SystemFileError, "FMU")  # removed when freed
         self.fmu = FMU2Slave(
             guid=self.model.guid,
             unzipDirectory=self.unzipdir,
@@ -64,8 +75,8 @@ class Instance:
 
     def record(self, status, text):
         self.log.append(f"[{STATUS.get(status, status)}] {text}")
-        if status >= 1:
-            print(f"{self.name}: [{STATUS.get(status, status)}] {text}")
+        if status >= 1:  # stderr: stdout may be a JSON result
+            print(f"{self.name}: [{STATUS.get(status, status)}] {text}", file=sys.stderr)
 
     def set(self, names, values):
         by_type = {}
@@ -117,7 +128,7 @@ def _route(env, instance_name, status, category, message):
     if target is not None:
         target.record(status, text)
     else:
-        print(f"{name}: [{STATUS.get(status, status)}] {text}")
+        print(f"{name}: [{STATUS.get(status, status)}] {text}", file=sys.stderr)
 
 
 def _callbacks():
@@ -183,10 +194,7 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
     start = system.start_time
     stop = stop_time if stop_time is not None else system.stop_time
     h = step_size if step_size is not None else system.step_size
-    if stop is None or h is None:
-        raise SystemFileError(f"{system.name}: no stop time or step size (set them in the SSD or on the command line)")
-    if not h > 0 or not stop > start:
-        raise SystemFileError(f"step size {h} must be > 0 and stop time {stop} after start time {start}")
+    n_steps = step_count(system.name, start, stop, h)
     order = resolution_order(system) if algorithm == GAUSS_SEIDEL else list(system.components)
     feeds = {name: feedthrough(c.model) for name, c in system.components.items()}
     # outputs without feedthrough are final at t_i before any input is set; read those first
@@ -196,56 +204,108 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
     for c in system.connections:
         inputs_of[c.target].append(c)
     input_names = {name: [c.input for c in links] for name, links in inputs_of.items()}
-    n_steps = round((stop - start) / h)
     instances = {}
     rows = []
     writer = file = None
     try:
-        for name in order:
-            instances[name] = (instance_factory or Instance)(system.components[name])
-        columns = ["time"] + [f"{name}.{v.name}" for name in order for v in instances[name].outputs]
-        if output is not None:
-            file = open(output, "w", newline="")
-            writer = csv.writer(file, quoting=csv.QUOTE_NONNUMERIC)
-            writer.writerow(columns)
-        for name in order:
-            inst, component = instances[name], system.components[name]
-            _call(inst, start, inst.fmu.setupExperiment, startTime=start, stopTime=stop)
-            _call(inst, start, inst.fmu.enterInitializationMode)
-            if component.parameters:
-                _call(inst, start, inst.set, list(component.parameters), list(component.parameters.values()))
-            _call(inst, start, inst.fmu.exitInitializationMode)
-        outputs = {}
-        for i in range(n_steps + 1):
-            t = start + i * h
-            if pacer is not None:
-                pacer.wait(i)
-            for name in order if algorithm == JACOBI else read_first:
-                outputs[name] = _call(instances[name], t, instances[name].get_outputs)
+        with deferred():  # Ctrl-C and SIGTERM between steps, not inside an FMU's Python code
             for name in order:
-                inst = instances[name]
-                names = input_names[name]
-                values = [outputs[c.source][c.output] for c in inputs_of[name]]
-                if scenario is not None:
-                    names, values = scenario.values_for(name, t, names, values)
-                if names:
-                    _call(inst, t, inst.set, names, values)
-                if algorithm == GAUSS_SEIDEL and name in read_after:
-                    outputs[name] = _call(inst, t, inst.get_outputs)
-            row = [t] + [outputs[name][v.name] for name in order for v in instances[name].outputs]
-            rows.append(row)
-            if writer:
-                writer.writerow(row)
-            if i == n_steps:
-                break
+                instances[name] = (instance_factory or Instance)(system.components[name])
+            columns = ["time"] + [f"{name}.{v.name}" for name in order for v in instances[name].outputs]
+            if output is not None:
+                file = ResultFile(output)
+                writer = csv.writer(file.pending, quoting=csv.QUOTE_NONNUMERIC)
+                writer.writerow(columns)
             for name in order:
-                _call(instances[name], t, instances[name].fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
-        return columns, rows
+                inst, component = instances[name], system.components[name]
+                _call(inst, start, inst.fmu.setupExperiment, startTime=start, stopTime=stop)
+                _call(inst, start, inst.fmu.enterInitializationMode)
+                if component.parameters:
+                    _call(inst, start, inst.set, list(component.parameters), list(component.parameters.values()))
+                _call(inst, start, inst.fmu.exitInitializationMode)
+            outputs = {}
+            for i in range(n_steps + 1):
+                t = start + i * h
+                check_interrupts()
+                if pacer is not None:
+                    pacer.wait(i)
+                for name in order if algorithm == JACOBI else read_first:
+                    outputs[name] = _call(instances[name], t, instances[name].get_outputs)
+                for name in order:
+                    inst = instances[name]
+                    names = input_names[name]
+                    values = [outputs[c.source][c.output] for c in inputs_of[name]]
+                    if scenario is not None:
+                        names, values = scenario.values_for(name, t, names, values)
+                    if names:
+                        _call(inst, t, inst.set, names, values)
+                    if algorithm == GAUSS_SEIDEL and name in read_after:
+                        outputs[name] = _call(inst, t, inst.get_outputs)
+                row = [t] + [outputs[name][v.name] for name in order for v in instances[name].outputs]
+                bad = next((c for c, v in zip(columns[1:], row[1:]) if not math.isfinite(v)), None)
+                if bad is not None:  # never a result that reads as a number
+                    component = bad.split(".")[0]
+                    raise RunError(component, t, 3, instances[component].log + [f"output {bad} is {row[columns.index(bad)]}"])
+                rows.append(row)
+                if writer:
+                    writer.writerow(row)
+                    file.flush_if_due()
+                if i == n_steps:
+                    break
+                for name in order:
+                    _call(instances[name], t, instances[name].fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
+            return columns, rows
     finally:
         if file:
             file.close()
         for inst in instances.values():
             inst.free()
+
+
+def step_count(name, start, stop, h):
+    """The number of steps of h from start to stop; SystemFileError unless both are finite, h > 0
+    and h divides the run's length (to 1e-9 of a step)."""
+    if stop is None or h is None:
+        raise SystemFileError(f"{name}: no stop time or step size (set them in the SSD or on the command line)")
+    for what, value in (("start time", start), ("stop time", stop), ("step size", h)):
+        if not math.isfinite(value):
+            raise SystemFileError(f"{what} {value} is not finite")
+    if not h > 0 or not stop > start:
+        raise SystemFileError(f"step size {h} must be > 0 and stop time {stop} after start time {start}")
+    steps = (stop - start) / h
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        raise SystemFileError(f"step size {h} s does not divide the run from {start:g} to {stop:g} s "
+                              f"({steps:.6g} steps); choose a step size or stop time that gives whole steps")
+    return round(steps)
+
+
+class ResultFile:
+    """A result CSV written in whole rows: rows collect in `pending` and go to disk in one write
+    at least every FLUSH_SECONDS of wall time and when the file is closed (also on an exception,
+    Ctrl-C or SIGTERM), so the file always ends on a complete row."""
+
+    def __init__(self, path):
+        self.file = open(path, "wb", buffering=0)
+        self.pending = io.StringIO(newline="")
+        self.last = time.monotonic()
+
+    def flush_if_due(self):
+        if time.monotonic() - self.last >= FLUSH_SECONDS:
+            self.flush()
+
+    def flush(self):
+        text = self.pending.getvalue()
+        if text:
+            self.file.write(text.encode())
+            self.pending.seek(0)
+            self.pending.truncate()
+        self.last = time.monotonic()
+
+    def close(self):
+        try:
+            self.flush()
+        finally:
+            self.file.close()
 
 
 def _call(instance, t, fn, *args, **kwargs):

@@ -16,15 +16,16 @@ import atexit
 import io
 import math
 import shutil
-import tempfile
 import zipfile
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from pathlib import Path, PurePosixPath
+from pathlib import Path
 
 from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
 from lxml import etree
+
+from . import workdirs
 
 SSD_NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -43,6 +44,7 @@ class Component:
     fmu: Path
     parameters: dict = field(default_factory=dict)  # variable name -> value (str from XML, or number)
     model: object = None  # fmpy ModelDescription, once loaded
+    connectors: dict = field(default_factory=dict)  # the SSD's connector name -> (kind, type)
 
 
 @dataclass
@@ -76,8 +78,6 @@ class System:
 # the extraction folders not yet removed: removed at exit too, should a caller forget close()
 _WORKDIRS = set()
 atexit.register(lambda: [shutil.rmtree(d, ignore_errors=True) for d in list(_WORKDIRS)])
-MAX_ARCHIVE_BYTES = 4 << 30  # extracted size of an .ssp archive, all members together
-MAX_ARCHIVE_MEMBERS = 10000
 
 
 @contextmanager
@@ -97,6 +97,7 @@ def load_system(path, fmu_dir=None, check=True):
     if not path.exists():
         raise SystemFileError(f"system file not found: {path}")
     workdir = None
+    workdirs.remove_stale()  # what killed runs left behind
     if path.is_file() and path.name != "SystemStructure.ssd":
         workdir = _extract(path)
     try:
@@ -109,30 +110,9 @@ def load_system(path, fmu_dir=None, check=True):
 
 
 def _extract(archive):
-    """Extract an .ssp into a new private folder, refusing members that would land outside it."""
-    try:
-        members = zipfile.ZipFile(archive).infolist()
-    except (zipfile.BadZipFile, OSError) as error:
-        raise SystemFileError(f"{archive}: not an SSP archive ({error})") from None
-    if len(members) > MAX_ARCHIVE_MEMBERS:
-        raise SystemFileError(f"{archive}: {len(members)} members, more than {MAX_ARCHIVE_MEMBERS}")
-    total = 0
-    for member in members:
-        name = PurePosixPath(member.filename)
-        if name.is_absolute() or ".." in name.parts or "\\" in member.filename or ":" in member.filename:
-            raise SystemFileError(f"{archive}: member {member.filename!r} would be extracted outside the archive's folder")
-        total += member.file_size
-        if total > MAX_ARCHIVE_BYTES:
-            raise SystemFileError(f"{archive}: more than {MAX_ARCHIVE_BYTES >> 30} GiB once extracted")
-    workdir = tempfile.mkdtemp(prefix="seacosim_ssp_")
+    """Extract an .ssp into a new private folder (`workdirs.extract`)."""
+    workdir = workdirs.extract(archive, "ssp", SystemFileError, "SSP archive")
     _WORKDIRS.add(workdir)
-    try:
-        with zipfile.ZipFile(archive) as opened:
-            opened.extractall(workdir)
-    except (zipfile.BadZipFile, OSError) as error:
-        shutil.rmtree(workdir, ignore_errors=True)
-        _WORKDIRS.discard(workdir)
-        raise SystemFileError(f"{archive}: cannot be extracted ({error})") from None
     return workdir
 
 
@@ -145,6 +125,7 @@ def _load(path, folder, fmu_dir, check, workdir):
     archive.seek(0)
     root = etree.parse(zipfile.ZipFile(archive).open("SystemStructure.ssd")).getroot()
     start, stop = _default_experiment(root)
+    connectors = _connectors(root)
     components = {}
     for element in ssd.system.elements:
         parameters = {}
@@ -154,7 +135,8 @@ def _load(path, folder, fmu_dir, check, workdir):
                 for parameter in parameter_set.parameters:
                     name = parameter.name[len(prefix):] if parameter.name.startswith(prefix) else parameter.name
                     parameters[name] = parameter.value
-        components[element.name] = Component(element.name, _source(base, element.source, fmu_dir), parameters)
+        components[element.name] = Component(element.name, _source(base, element.source, fmu_dir), parameters,
+                                             connectors=connectors.get(element.name, {}))
     connections = [
         Connection(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections
     ]
@@ -187,18 +169,41 @@ def _as_archive(path):
     return _as_archive(path.parent)  # the SystemStructure.ssd itself
 
 
+def _connectors(root):
+    """{component: {connector: (kind, type)}} from the SSD (fmpy reads no connector types)."""
+    result = {}
+    for element in root.iterfind(".//ssd:Component", SSD_NS):
+        found = result.setdefault(element.get("name"), {})
+        for connector in element.iterfind("ssd:Connectors/ssd:Connector", SSD_NS):
+            types = [etree.QName(child).localname for child in connector if isinstance(child.tag, str)]
+            found[connector.get("name")] = (connector.get("kind"), types[0] if types else None)
+    return result
+
+
+def _time(text, what):
+    """A finite time from the SSD; SystemFileError naming `what` otherwise."""
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise SystemFileError(f"{what} = {text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise SystemFileError(f"{what} = {text!r} is not finite")
+    return value
+
+
 def _default_experiment(root):
     experiment = root.find("ssd:DefaultExperiment", SSD_NS)
     if experiment is None:
         return 0.0, None
     stop = experiment.get("stopTime")
-    return float(experiment.get("startTime", 0.0)), (float(stop) if stop is not None else None)
+    return (_time(experiment.get("startTime", 0.0), "DefaultExperiment startTime"),
+            _time(stop, "DefaultExperiment stopTime") if stop is not None else None)
 
 
 def _step_size(root):
     """The OSP annotation's baseStepSize, which libcosim reads too; None if absent."""
     algorithm = root.find(".//osp:FixedStepAlgorithm", SSD_NS)
-    return float(algorithm.get("baseStepSize")) if algorithm is not None else None
+    return _time(algorithm.get("baseStepSize"), "baseStepSize") if algorithm is not None else None
 
 
 def check_system(system):
@@ -225,8 +230,16 @@ def load_models(system):
                 raise SystemFileError(f"component {component.name}: parameter binding names unknown variable {name!r}")
             if variable.causality not in ("parameter", "input") and variable.variability != "tunable":
                 raise SystemFileError(f"component {component.name}: {name} is a {variable.causality}, it cannot be set")
-            if variable.type != "String":
-                _number(component.name, name, value)
+            component.parameters[name] = checked_value(component.name, variable, value)
+        for name, (kind, kind_type) in component.connectors.items():
+            variable = variables.get(name)
+            where = f"component {component.name}: SSD connector {name!r}"
+            if variable is None:
+                raise SystemFileError(f"{where}: {component.fmu.name} has no such variable")
+            if kind in ("input", "output", "parameter") and kind != variable.causality:
+                raise SystemFileError(f"{where} is declared {kind}, the FMU's variable is a {variable.causality}")
+            if kind_type is not None and kind_type != variable.type:
+                raise SystemFileError(f"{where} is declared {kind_type}, the FMU's variable is {variable.type}")
 
 
 def check_connections(system):
@@ -241,7 +254,12 @@ def check_connections(system):
             raise SystemFileError(f"{where}: {c.target}.{c.input} is a {target.causality}, not an input")
         if source.type != target.type:
             raise SystemFileError(f"{where}: type {source.type} does not match {target.type}")
-    driven = {(c.target, c.input) for c in system.connections}
+    driven = {}
+    for c in system.connections:
+        other = driven.setdefault((c.target, c.input), c)
+        if other is not c:
+            raise SystemFileError(f"input {c.target}.{c.input} has two connections, from {other.source}.{other.output} "
+                                  f"and from {c.source}.{c.output}")
     for component in system.components.values():
         for variable in component.model.modelVariables:
             if variable.causality == "input" and (component.name, variable.name) not in driven \
@@ -266,13 +284,38 @@ def _variable_of(system, component_name, variable_name, where):
     return variable
 
 
-def _number(component, name, value):
+INT32 = (-(2**31), 2**31 - 1)  # fmi2Integer
+BOOLEANS = {"true": True, "1": True, "false": False, "0": False}
+
+
+def checked_value(component, variable, value):
+    """The value to set, of the variable's type and within its declared range; SystemFileError
+    naming the parameter otherwise (a Real is refused if not finite, an Integer if not integral
+    or beyond 32 bits: fmpy would truncate 1.99 to 1 and wrap 4294967298 to 2)."""
+    name, kind = variable.name, variable.type
+    where = f"component {component}: parameter {name} = {value!r}"
+    if kind == "String":
+        return str(value)
+    if kind == "Boolean":
+        if isinstance(value, bool):
+            return value
+        if str(value).strip().lower() not in BOOLEANS:
+            raise SystemFileError(f"{where} is not a Boolean (true, false, 1 or 0)")
+        return BOOLEANS[str(value).strip().lower()]
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise SystemFileError(f"component {component}: parameter {name} = {value!r} is not a number") from None
+        raise SystemFileError(f"{where} is not a number") from None
     if not math.isfinite(number):
-        raise SystemFileError(f"component {component}: parameter {name} = {value!r} is not finite")
+        raise SystemFileError(f"{where} is not finite")
+    if kind in ("Integer", "Enumeration"):
+        if number != int(number) or not INT32[0] <= number <= INT32[1]:
+            raise SystemFileError(f"{where} is not a 32-bit integer")
+        number = int(number)
+    low, high = (None if bound is None else float(bound) for bound in (variable.min, variable.max))
+    if (low is not None and number < low) or (high is not None and number > high):
+        raise SystemFileError(f"{where} is outside [{'' if low is None else f'{low:g}'}, "
+                              f"{'' if high is None else f'{high:g}'}]")
     return number
 
 
@@ -289,6 +332,8 @@ def apply_overrides(system, assignments):
         variable = _variables(component).get(name)
         if variable is None or variable.causality not in ("parameter", "input"):
             raise SystemFileError(f"--set {assignment!r}: {component_name} has no parameter {name!r}")
-        if variable.type != "String":
-            _number(component_name, name, value)
-        component.parameters[name] = value
+        driver = next((c for c in system.connections if (c.target, c.input) == (component_name, name)), None)
+        if driver is not None:  # the connection would overwrite the value at the first step
+            raise SystemFileError(f"--set {assignment!r}: {component_name}.{name} is connected to "
+                                  f"{driver.source}.{driver.output}")
+        component.parameters[name] = checked_value(component_name, variable, value)

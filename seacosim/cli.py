@@ -2,11 +2,14 @@
 
 import argparse
 import json
+import math
+import os
 import re
 import sys
 from pathlib import Path
 
 from .controllers.fourier_homing.coefficients import TABLE_B8
+from . import interrupts
 from .conventions import FAILED_PORT, FAILED_STARBOARD
 from .fmus.medusa_plant.model import MedusaParams
 from .orchestration.homing.closed_loop import HomingSetup
@@ -41,6 +44,8 @@ def cmd_simulate(args):
     from .orchestration.homing.runs import parse_initial_condition, simulate_one, summary
 
     setup = setup_from_args(args)
+    if args.lam is not None and not 0.0 <= args.lam <= 1.0:
+        raise ValueError(f"--lambda must lie in [0, 1], got {args.lam}")
     plant = MedusaParams(a_min=args.a_min, a_max=args.a_max)
     ic = parse_initial_condition(args.ic)
     coeffs = law_coefficients(args.law, args.lam)
@@ -50,7 +55,7 @@ def cmd_simulate(args):
         costs, _ = simulate_one(args.law, ic, coeffs, setup, plant, record=False)
     result = summary(costs, setup, args.lam)
     if args.json:
-        print(json.dumps(result))
+        print_json(result)
     else:
         print(f"law {args.law}" + (f", lambda {args.lam:g}" if args.lam is not None else "") + f", chi0 {ic}")
         for key in ("J_ISE", "J_E", "J_Tot"):
@@ -60,6 +65,16 @@ def cmd_simulate(args):
             value = "never" if result[key] is None else f"{result[key]:.1f} s"
             print(f"  {key:6s} {value} ({what}, R_f = {setup.R_f:g} m)")
     return 0
+
+
+def print_json(result):
+    """One JSON object on stdout; a NaN or infinite value is an error, never printed as JSON
+    that other parsers refuse."""
+    try:
+        print(json.dumps(result, allow_nan=False))
+    except ValueError:
+        bad = [k for k, v in result.items() if isinstance(v, float) and not math.isfinite(v)]
+        raise ValueError(f"the result is not finite: {', '.join(bad) or 'a nested value'}") from None
 
 
 def cmd_demo(args):
@@ -110,6 +125,14 @@ def cmd_tortuga_identify(args):
         found = identify.fit(reading, TortugaParams(), args.step_deg, args.maxiter)
         res = identify.residuals(found.params, reading)  # the final check, at 1 deg
         checks[reading] = (identify.objective(res), found, res)
+        # a coarse grid's optimum may be worse on the 1-degree grid than where it started
+        start = found._replace(params=TortugaParams(rho_reading=found.params.rho_reading))
+        start_res = identify.residuals(start.params, reading)
+        if identify.objective(start_res) <= checks[reading][0]:
+            print(f"{reading}: the fit scores {checks[reading][0]:.2f} at 1 deg, its start "
+                  f"{identify.objective(start_res):.2f}: the start is kept")
+            checks[reading] = (identify.objective(start_res), start, start_res)
+            found = start
         print(f"{reading}: objective at 1 deg {checks[reading][0]:.2f} after {found.evaluations} evaluations; "
               + ", ".join(f"{name} {getattr(found.params, name):.4g}" for name in identify.FITTED))
         print("\n".join(identify.report(res)), flush=True)
@@ -122,33 +145,49 @@ def cmd_tortuga_identify(args):
 def cmd_optimise(args):
     import numpy as np
 
+    # the options are checked before anything is computed: a bad one costs no GA time
+    if not 0.0 < args.lam < 1.0:
+        raise ValueError(f"--lambda must lie in (0, 1), got {args.lam}")
+    if args.generations < 1:
+        raise ValueError(f"--generations must be >= 1 (all generations, a resumed checkpoint's included), "
+                         f"got {args.generations}")
+    if args.population < 2:
+        raise ValueError(f"--population must be >= 2 (tournament selection and crossover take pairs), "
+                         f"got {args.population}")
+    if args.ics < 1:
+        raise ValueError(f"--ics must be >= 1, got {args.ics}")
+    if not args.tolerance >= 0.0:
+        raise ValueError(f"--tolerance must be >= 0, got {args.tolerance}")
     from .controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
     from .orchestration.executor import executor
     from .orchestration.homing.design import GASettings, optimise
 
     settings = GASettings(lam=args.lam, population=args.population, generations=args.generations,
                           tolerance=args.tolerance, n_ics=args.ics)
-    if not 0.0 < args.lam < 1.0:
-        raise ValueError(f"--lambda must lie in (0, 1), got {args.lam}")
     seed = None
     if args.seed_theta == "b8":
         seed = theta_for_lambda(args.lam)
     elif args.seed_theta:
-        seed = np.array([float(v) for v in args.seed_theta.split(",")])
+        try:
+            seed = np.array([float(v) for v in args.seed_theta.split(",")])
+        except ValueError as error:
+            raise ValueError(f"--seed-theta: {error}") from None
         if seed.shape != (11,):
             raise ValueError(f"--seed-theta takes 11 numbers b0,b1,c1,...,b5,c5 (or b8), got {seed.size}")
-    checkpoint = args.checkpoint or f"optimise_lambda_{args.lam:.2f}.ckpt"
+    # lambda as repr writes it, the shortest text that reads back as the same float: 0.123 and
+    # 0.124 get checkpoints of their own
+    checkpoint = args.checkpoint or f"optimise_lambda_{args.lam!r}.npz"
     if args.scheduler:
         with executor(args.scheduler) as pool:
             result = optimise(settings, seed, checkpoint, map_fn=pool.map)
     else:  # the batch engine's threads already use every core
         result = optimise(settings, seed, checkpoint)
     rows = load_table(args.output) if Path(args.output).is_file() else {}
-    rows[round(args.lam, 6)] = result.theta
+    rows[round(args.lam, 6)] = result.theta  # load_table's key for this lambda: a rerun replaces its row
     write_table(args.output, rows, comment=f"Fourier homing coefficients optimised by `seacosim optimise` (GA, "
                 f"population {settings.population}, {result.generations} generations, {settings.n_ics} initial conditions)")
     print(f"J_max {result.J_max:.6g}" + (f" (seed {result.seed_J_max:.6g})" if seed is not None else "")
-          + f" after {result.generations} generations; wrote lambda {args.lam:.2f} to {args.output}")
+          + f" after {result.generations} generations; wrote lambda {args.lam!r} to {args.output}")
     return 0
 
 
@@ -173,7 +212,10 @@ def cmd_compare_mpc(args):
     from .orchestration.homing.results import run_homing_system
 
     rows = []
-    for lam in (float(v) for v in args.lambdas.split(",")):
+    lambdas = [float(v) for v in args.lambdas.split(",")]
+    if not all(0.0 <= lam <= 1.0 for lam in lambdas):
+        raise ValueError(f"--lambdas must lie in [0, 1], got {args.lambdas}")
+    for lam in lambdas:
         for law, system in (("MPC", "medusa_mpc"), ("Fourier (Table B.8)", "medusa_fourier")):
             metrics = run_homing_system(system, [f"Controller.lambda={lam}"], stop_time=args.stop_time,
                                         fmu_dir=args.fmus)
@@ -234,7 +276,7 @@ def cmd_run(args):
                      args.scenario)
     result = tortuga_results.evaluate(run, args.plot) or homing_results.evaluate(run, args.plot, args.R_f)
     if args.json:
-        print(json.dumps(result))
+        print_json(result)
         return 0
     for event in result.pop("events", []):
         print(f"  event at t = {event['time']:g} s: {event['action']} {event['component']}.{event['variable']}"
@@ -250,7 +292,7 @@ def cmd_hil(args):
     _, _, report = run_hil(args.system, args.remote, args.real_time_factor, args.scenario, args.output,
                            args.stop_time, args.set, args.fmus, args.port_map, args.deadline)
     if args.json:
-        print(json.dumps(report))
+        print_json(report)
         return 0
     late = report["lateness_ms"]
     print(f"  real-time factor {report['real_time_factor']:.4f} (target {report['real_time_factor_target']:g}), "
@@ -326,12 +368,14 @@ def build_parser():
 
     opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law for one lambda (paper 1, eq. 22)")
     opt.add_argument("--lambda", dest="lam", type=float, required=True, help="weighting factor lambda in (0, 1)")
-    opt.add_argument("--generations", type=int, default=1000, help="at most this many generations (default 1000)")
-    opt.add_argument("--population", type=int, default=200, help="population size (default 200)")
+    opt.add_argument("--generations", type=int, default=1000,
+                     help="at most this many generations in all, a resumed checkpoint's included (default 1000)")
+    opt.add_argument("--population", type=int, default=200, help="population size, at least 2 (default 200)")
     opt.add_argument("--tolerance", type=float, default=1e-4, help="stop when the best J_max improves less (relative)")
     opt.add_argument("--ics", type=int, default=100, help="Monte-Carlo initial conditions (default 100)")
     opt.add_argument("--seed-theta", help="11 numbers b0,b1,c1,...,c5, or b8 for Table B.8's row for lambda")
-    opt.add_argument("--checkpoint", help="checkpoint file, written each generation and resumed from")
+    opt.add_argument("--checkpoint", help="checkpoint file (.npz), written each generation and resumed from "
+                                          "(default optimise_lambda_LAMBDA.npz in the working directory)")
     opt.add_argument("--output", default="coefficients.csv", help="coefficient table (Table B.8 format) to write")
     opt.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: this machine)")
     opt.set_defaults(func=cmd_optimise)
@@ -403,9 +447,21 @@ def build_parser():
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
-        return args.func(args)
+        with interrupts.handled():
+            return args.func(args)
     except (ValueError, RuntimeError, OSError) as error:  # RunError is a RuntimeError
         print(f"seacosim {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt as interrupt:  # result files are closed on the way out, ending on whole rows
+        terminated = isinstance(interrupt, interrupts.Terminated)
+        print(f"seacosim {args.command}: {'terminated (SIGTERM)' if terminated else 'interrupted'}; "
+              "the results written so far are kept", file=sys.stderr)
+        return 143 if terminated else 130
+    except Exception as error:  # unforeseen: still one line; SEACOSIM_DEBUG=1 shows the traceback
+        if os.environ.get("SEACOSIM_DEBUG"):
+            raise
+        print(f"seacosim {args.command}: error: {type(error).__name__}: {error} "
+              "(SEACOSIM_DEBUG=1 shows where)", file=sys.stderr)
         return 2
 
 

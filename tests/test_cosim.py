@@ -153,15 +153,20 @@ def test_unconnected_input_is_warned(tmp_path, fmu_dir):
 
 def test_fmu_failure_midway_keeps_the_results_and_names_the_fmu(tmp_path, fmu_dir):
     output = tmp_path / "run.csv"
-    # thrust 280 times the paper's: the Euler step diverges within a second
-    with pytest.raises(RunError, match=r"FMU (Plant|Power) failed at t = [0-9.]+ s with status Discard: .*non-finite") \
+    # thrust 280 times the paper's: the Euler step diverges within a second. Either the FMU
+    # refuses its non-finite state, or the master the first non-finite output it reads
+    with pytest.raises(RunError, match=r"FMU (Plant|Power) failed at t = [0-9.]+ s with status "
+                                       r"(Discard: .*non-finite|Error: .*output (Plant|Power)\.\w+ is (inf|nan|-inf))") \
             as error:
         run_homing_system("medusa_fourier", ["Plant.K=1"], output=output, fmu_dir=fmu_dir)
     assert error.value.time > 0.0
     with open(output) as f:
         rows = list(csv.reader(f))
-    assert rows[0][0] == "time" and float(rows[-1][0]) == pytest.approx(error.value.time)
-    assert len(rows) == round(error.value.time / 0.1) + 2  # header + t_0 .. t_fail
+    assert rows[0][0] == "time"
+    values = np.array(rows[1:], dtype=float)
+    assert np.all(np.isfinite(values))  # every row kept is a result, none reads inf or nan
+    assert error.value.time - 0.1 - 1e-9 <= values[-1, 0] <= error.value.time
+    assert len(values) == round(values[-1, 0] / 0.1) + 1  # t_0 .. the last finite row, none missing
 
 
 def test_cli_run_writes_cross_check_csv_plot_and_metrics(tmp_path, fmu_dir):

@@ -1,6 +1,8 @@
 """The GA design of the Fourier law (paper 1, eq. 22): elitism, seeding, checkpoints, the table
 it writes and FourierHoming.fmu reading it."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -43,15 +45,199 @@ def test_from_random_theta_the_best_decreases_monotonically():
     assert result.history[-1] < result.history[0]
 
 
-def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path):
-    settings = GASettings(lam=0.5, population=8, generations=4, n_ics=8, seed=5)
-    whole = optimise(settings, progress=lambda _: None)
-    checkpoint = tmp_path / "ga.ckpt"
-    optimise(settings._replace(generations=2), checkpoint=checkpoint, progress=lambda _: None)
-    resumed = optimise(settings, checkpoint=checkpoint, progress=lambda _: None)
+@pytest.mark.parametrize("seeded", [False, True])
+def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, seeded):
+    settings = GASettings(lam=0.5, population=8, generations=5, n_ics=8, seed=5)
+    seed_theta = theta_for_lambda(0.5) if seeded else None
+    whole = optimise(settings, seed_theta, progress=lambda _: None)
+    checkpoint = tmp_path / "ga.npz"
+    for generations in (1, 3, 5):  # killed after generation 1, then after 3, then run to the end
+        resumed = optimise(settings._replace(generations=generations), seed_theta, checkpoint, progress=lambda _: None)
     assert resumed.history == whole.history and np.array_equal(resumed.theta, whole.theta)
+    assert resumed.J_max == whole.J_max and resumed.generations == 5
+    assert np.array_equal(resumed.seed_J_max, whole.seed_J_max, equal_nan=True)
     with pytest.raises(ValueError, match="belongs to another run"):
-        optimise(settings._replace(lam=0.6), checkpoint=checkpoint, progress=lambda _: None)
+        optimise(settings._replace(lam=0.6), seed_theta, checkpoint, progress=lambda _: None)
+    with pytest.raises(ValueError, match="belongs to another run"):
+        optimise(settings, None if seeded else theta_for_lambda(0.5), checkpoint, progress=lambda _: None)
+
+
+def test_a_checkpoint_is_plain_arrays_and_leaves_no_temporary_file(tmp_path):
+    checkpoint = tmp_path / "ga.npz"
+    optimise(GASettings(lam=0.5, population=4, generations=2, n_ics=3), checkpoint=checkpoint, progress=lambda _: None)
+    assert [p.name for p in tmp_path.iterdir()] == ["ga.npz"]
+    with np.load(checkpoint, allow_pickle=False) as arrays:
+        assert arrays["X"].shape == (4, 11) and arrays["F"].shape == (4,) and int(arrays["generation"]) == 2
+        assert len(arrays["history"]) == 2 and "PCG64" in str(arrays["rng_state"])
+
+
+def _counting_map(calls):
+    def map_fn(fn, jobs):
+        calls.append(len(jobs))
+        return map(fn, jobs)
+    return map_fn
+
+
+@pytest.mark.parametrize("settings, generations, rerun", [
+    (GASettings(lam=0.5, population=4, generations=3, n_ics=3), 3, 3),
+    # converged after 2 generations: asking for more does not restart it
+    (GASettings(lam=0.5, population=4, generations=3, n_ics=3, tolerance=1.0, patience=1), 2, 10)],
+    ids=["generations reached", "converged"])
+def test_rerunning_a_finished_run_evaluates_nothing(tmp_path, settings, generations, rerun):
+    checkpoint = tmp_path / "ga.npz"
+    first = optimise(settings, checkpoint=checkpoint, progress=lambda _: None)
+    assert first.generations == generations
+    written = checkpoint.read_bytes()
+    calls, messages = [], []
+    again = optimise(settings._replace(generations=rerun), checkpoint=checkpoint, map_fn=_counting_map(calls),
+                     progress=messages.append)
+    assert calls == [] and messages == [] and checkpoint.read_bytes() == written
+    assert again.history == first.history and np.array_equal(again.theta, first.theta)
+
+
+def test_cli_generations_is_the_total_after_a_resume(tmp_path, monkeypatch, capsys):
+    from seacosim.cli import main
+
+    monkeypatch.chdir(tmp_path)  # the default checkpoint name, in the working directory
+    run = ["optimise", "--lambda", "0.5", "--population", "4", "--ics", "3", "--generations"]
+    assert main(run + ["2"]) == 0
+    assert main(run + ["3"]) == 0
+    out = capsys.readouterr().out
+    assert [line.split(":")[0] for line in out.splitlines() if line.startswith("generation")] == [
+        "generation 1", "generation 2", "generation 3"]
+    assert main(run + ["3"]) == 0
+    assert "generation" not in capsys.readouterr().out.replace("after 3 generations", "")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["coefficients.csv", "optimise_lambda_0.5.npz"]
+
+
+class _Payload:
+    """A pickle that, once loaded, creates `marker`: the foreign code a checkpoint must never run."""
+
+    def __init__(self, marker):
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return open, (self.marker, "w")
+
+
+@pytest.mark.parametrize("planted", ["a pickle", "a checkpoint with a pickled object array"])
+def test_a_pickle_under_the_checkpoint_name_is_refused_and_never_run(tmp_path, monkeypatch, capsys,
+                                                                     checkpoint_bytes, planted):
+    import pickle
+
+    from seacosim.cli import main
+
+    marker = tmp_path / "the pickle ran"
+    pickle.loads(pickle.dumps(_Payload(marker))).close()
+    assert marker.is_file()  # the payload is live
+    marker.unlink()
+    monkeypatch.chdir(tmp_path)
+    payload = np.array([_Payload(marker)], dtype=object)
+    Path("optimise_lambda_0.5.npz").write_bytes(
+        pickle.dumps(payload[0]) if planted == "a pickle" else _with_array(checkpoint_bytes, "X", payload))
+    assert main(["optimise", "--lambda", "0.5", "--generations", "1", "--population", "4", "--ics", "3"]) == 2
+    assert not marker.exists()
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "optimise_lambda_0.5.npz" in error and "pickle" in error
+
+
+@pytest.fixture(scope="module")
+def checkpoint_bytes(tmp_path_factory):
+    """A real checkpoint, as bytes, of the run that the tests below resume."""
+    checkpoint = tmp_path_factory.mktemp("ckpt") / "ga.npz"
+    optimise(GASettings(lam=0.5, population=4, generations=1, n_ics=3), checkpoint=checkpoint, progress=lambda _: None)
+    return checkpoint.read_bytes()
+
+
+def _foreign_npz():
+    import io
+
+    buffer = io.BytesIO()
+    np.savez(buffer, X=np.zeros((4, 11)), F=np.zeros(4))
+    return buffer.getvalue()
+
+
+def _with_array(data, name, value):
+    import io
+
+    buffer = io.BytesIO()
+    with np.load(io.BytesIO(data), allow_pickle=False) as arrays:
+        np.savez(buffer, **{**arrays, name: value})
+    return buffer.getvalue()
+
+
+def _flip_a_bit_of(data, name):
+    import io
+
+    with np.load(io.BytesIO(data), allow_pickle=False) as arrays:
+        at = data.index(arrays[name].tobytes()) + 3  # savez stores the arrays as they are
+    return data[:at] + bytes([data[at] ^ 0x10]) + data[at + 1:]
+
+
+DAMAGE = {
+    "truncated": lambda good: good[:len(good) // 2],
+    "random bytes": lambda good: np.random.default_rng(7).bytes(len(good)),
+    "empty": lambda good: b"",
+    "a bit flipped in the population": lambda good: _flip_a_bit_of(good, "X"),
+    "an npz from something else": lambda good: _foreign_npz(),
+    "a population of another size": lambda good: _with_array(good, "X", np.zeros((3, 11))),
+    "a broken generator state": lambda good: _with_array(good, "rng_state", np.array('{"bit_generator": "MT19937"}')),
+}
+
+
+@pytest.mark.parametrize("damage", DAMAGE)
+def test_a_damaged_or_foreign_checkpoint_is_refused_with_exit_2(tmp_path, capsys, checkpoint_bytes, damage):
+    from seacosim.cli import main
+
+    checkpoint = tmp_path / "ga.npz"
+    checkpoint.write_bytes(DAMAGE[damage](checkpoint_bytes))
+    written = checkpoint.read_bytes()
+    assert main(["optimise", "--lambda", "0.5", "--generations", "2", "--population", "4", "--ics", "3",
+                 "--checkpoint", str(checkpoint), "--output", str(tmp_path / "c.csv")]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and str(checkpoint) in error and "not a seacosim optimise checkpoint" in error
+    assert checkpoint.read_bytes() == written and not (tmp_path / "c.csv").exists()
+
+
+def test_the_undamaged_checkpoint_resumes(tmp_path, checkpoint_bytes):
+    """The control of the test above: its checkpoint is good before the damage."""
+    checkpoint = tmp_path / "ga.npz"
+    checkpoint.write_bytes(checkpoint_bytes)
+    result = optimise(GASettings(lam=0.5, population=4, generations=2, n_ics=3), checkpoint=checkpoint,
+                      progress=lambda _: None)
+    assert result.generations == 2
+
+
+def test_cli_lambdas_that_round_alike_keep_checkpoints_and_rows_of_their_own(tmp_path, monkeypatch, capsys):
+    from seacosim.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    for lam in ("0.123", "0.124"):
+        assert main(["optimise", "--lambda", lam, "--generations", "1", "--population", "4", "--ics", "3"]) == 0
+        assert f"wrote lambda {lam} to coefficients.csv" in capsys.readouterr().out
+    with np.load("optimise_lambda_0.123.npz") as a, np.load("optimise_lambda_0.124.npz") as b:
+        assert '"lam": 0.123,' in str(a["settings"]) and '"lam": 0.124,' in str(b["settings"])
+    assert sorted(load_table("coefficients.csv")) == [0.123, 0.124]
+
+
+@pytest.mark.parametrize("option, value", [("--generations", "0"), ("--generations", "-3"), ("--population", "1"),
+                                           ("--lambda", "0"), ("--lambda", "1.5"), ("--lambda", "-0.5"),
+                                           ("--lambda", "nan"), ("--ics", "0"), ("--tolerance", "-1"),
+                                           ("--seed-theta", "1,x")])
+def test_cli_refuses_a_bad_option_before_computing(tmp_path, monkeypatch, capsys, option, value):
+    from seacosim.cli import main
+    from seacosim.orchestration.homing import design
+
+    def no_computation(*args, **kwargs):
+        raise AssertionError("optimise ran")
+
+    monkeypatch.setattr(design, "optimise", no_computation)
+    monkeypatch.chdir(tmp_path)
+    args = {"--lambda": "0.5", "--generations": "2", "--population": "4", "--ics": "3", option: value}
+    assert main(["optimise", *(word for pair in args.items() for word in pair)]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and option in error
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_fourier_fmu_reads_a_written_coefficient_table(tmp_path, fmu_dir):

@@ -39,7 +39,7 @@ def test_every_shipped_archive_validates_and_runs(name, archives, fmu_dir, capsy
 
 def test_archive_folder_is_removed_after_a_failing_run(archives):
     before = _extraction_folders()
-    with pytest.raises(RunError, match="non-finite"):
+    with pytest.raises(RunError, match="non-finite| is (inf|nan)"):
         run_homing_system(archives["medusa_fourier"], ["Plant.K=1"])
     assert _extraction_folders() == before
 

@@ -18,6 +18,11 @@ def load_table(path=TABLE_B8):
     rows = np.loadtxt(path, delimiter=",", comments="#", skiprows=_header_line(path) + 1, ndmin=2)
     if rows.shape[1] != N_COEFFICIENTS + 1:
         raise ValueError(f"coefficient table {path} must have {N_COEFFICIENTS + 1} columns {COLUMNS}")
+    for row in rows:
+        if not np.all(np.isfinite(row)):
+            raise ValueError(f"coefficient table {path}: the row of lambda {row[0]:g} holds a value that is not finite")
+        if not 0.0 <= row[0] <= 1.0:
+            raise ValueError(f"coefficient table {path}: lambda {row[0]:g} is outside [0, 1]")
     return {round(float(row[0]), 6): row[1:].copy() for row in rows}
 
 
@@ -34,7 +39,8 @@ def theta_for_lambda(lam, path=TABLE_B8):
 def write_table(path, rows, comment=""):
     """Write {lambda: theta} in Table B.8's format."""
     lines = [f"# {line}" for line in comment.splitlines()] + [",".join(COLUMNS)]
-    lines += [",".join([f"{lam:.2f}"] + [f"{v:.12g}" for v in theta]) for lam, theta in sorted(rows.items())]
+    # lambda to the 6 decimals load_table keys on: 0.123 and 0.124 stay two rows
+    lines += [",".join([f"{lam:.6g}"] + [f"{v:.12g}" for v in theta]) for lam, theta in sorted(rows.items())]
     Path(path).write_text("\n".join(lines) + "\n")
 
 

@@ -5,11 +5,20 @@ The GA is pymoo's (tournament selection, SBX crossover, polynomial mutation, and
 the best of parents and offspring, which makes the best J_max non-increasing over
 generations); we drive it through its ask/tell interface so that each generation's population
 times initial conditions is one call of the batch engine (or one map over an executor), and so
-that the whole algorithm state is checkpointed after each generation and a run resumes from it.
+that the algorithm's state is checkpointed after each generation and a run resumes from it.
+
+A checkpoint is data, never code (an .npz read with allow_pickle=False): the population and its
+fitness, the best-so-far history, the settings, the seed theta and its J_max, and the state of the
+GA's random generator. A resumed run rebuilds pymoo's GA from the settings and hands it that
+population and generator state, so it goes on exactly as the uninterrupted run would have.
 """
 
+import json
 import os
-import dill  # pymoo's algorithm objects hold closures that pickle cannot store
+import tempfile
+import time
+import zipfile
+import zlib
 from pathlib import Path
 from typing import NamedTuple
 
@@ -72,36 +81,55 @@ class Result(NamedTuple):
     seed_J_max: float  # J_max of the seed theta (nan without one)
 
 
-def optimise(settings, seed_theta=None, checkpoint=None, map_fn=map, progress=print, setup=HomingSetup()):
-    """Run (or resume from `checkpoint`) the GA; returns a Result."""
-    from pymoo.algorithms.soo.nonconvex.ga import GA
-    from pymoo.core.problem import Problem
+class _Run(NamedTuple):
+    algorithm: object  # pymoo's GA, set up and past its first generation once history is not empty
+    history: list
+    seed_J_max: float
 
+
+def optimise(settings, seed_theta=None, checkpoint=None, map_fn=map, progress=print, setup=HomingSetup()):
+    """Run (or resume from `checkpoint`) the GA; returns a Result.
+
+    settings.generations counts all generations, those of the checkpoint included: a checkpoint
+    that has reached it (or has converged) gives its result without evaluating anything.
+    ValueError, naming the file, for a checkpoint that is not one of this run.
+    """
     ics = sample_initial_conditions(settings.n_ics, settings.ic_seed)
-    state = _load(checkpoint, settings, seed_theta)
-    if state is None:
-        rng = np.random.default_rng(settings.seed)
-        initial = LOWER + (UPPER - LOWER) * rng.random((settings.population, N_COEFFICIENTS))
-        seed_J = np.nan
-        if seed_theta is not None:
-            initial[0] = np.clip(seed_theta, LOWER, UPPER)
-            seed_J = float(j_max(initial[:1], settings.lam, ics, setup, map_fn)[0])
-        algorithm = GA(pop_size=settings.population, sampling=initial, eliminate_duplicates=True)
-        algorithm.setup(Problem(n_var=N_COEFFICIENTS, n_obj=1, xl=LOWER, xu=UPPER),
-                        termination=("n_gen", settings.generations), seed=settings.seed, verbose=False)
-        state = {"settings": settings, "seed_theta": seed_theta, "algorithm": algorithm, "history": [],
-                 "seed_J_max": seed_J}
-    algorithm, history = state["algorithm"], state["history"]
-    while algorithm.has_next() and not _converged(history, settings):
+    run = _load(checkpoint, settings, seed_theta) or _start(settings, seed_theta, ics, setup, map_fn)
+    algorithm, history = run.algorithm, run.history
+    while len(history) < settings.generations and not _converged(history, settings):
         population = algorithm.ask()
+        if population is None:  # mating found only duplicates of the population: pymoo ends the run
+            break
         population.set("F", j_max(population.get("X"), settings.lam, ics, setup, map_fn)[:, None])
         algorithm.tell(infills=population)
         history.append(float(algorithm.opt.get("F")[0, 0]))
         if checkpoint:
-            _save(checkpoint, state)
+            _save(checkpoint, _to_arrays(run, settings, seed_theta))
         progress(f"generation {len(history)}: best J_max {history[-1]:.6g}")
     best = algorithm.opt
-    return Result(best.get("X")[0], float(best.get("F")[0, 0]), list(history), len(history), state["seed_J_max"])
+    return Result(best.get("X")[0], float(best.get("F")[0, 0]), list(history), len(history), run.seed_J_max)
+
+
+def _start(settings, seed_theta, ics, setup, map_fn):
+    rng = np.random.default_rng(settings.seed)
+    initial = LOWER + (UPPER - LOWER) * rng.random((settings.population, N_COEFFICIENTS))
+    seed_J = np.nan
+    if seed_theta is not None:
+        initial[0] = np.clip(seed_theta, LOWER, UPPER)
+        seed_J = float(j_max(initial[:1], settings.lam, ics, setup, map_fn)[0])
+    return _Run(_ga(settings, initial), [], seed_J)
+
+
+def _ga(settings, initial):
+    """pymoo's GA for the settings, set up to sample `initial` as its first generation."""
+    from pymoo.algorithms.soo.nonconvex.ga import GA
+    from pymoo.core.problem import Problem
+
+    algorithm = GA(pop_size=settings.population, sampling=initial, eliminate_duplicates=True)
+    algorithm.setup(Problem(n_var=N_COEFFICIENTS, n_obj=1, xl=LOWER, xu=UPPER),
+                    termination=("n_gen", settings.generations), seed=settings.seed, verbose=False)
+    return algorithm
 
 
 def _converged(history, settings):
@@ -111,23 +139,129 @@ def _converged(history, settings):
     return (old - new) <= settings.tolerance * abs(old)
 
 
-def _save(path, state):
+# --- checkpoints -----------------------------------------------------------------------------
+
+CHECKPOINT_FORMAT = "seacosim optimise checkpoint 1"
+# name -> dtype kind of every array a checkpoint holds: nothing more, nothing less
+_ARRAYS = {"format": "U", "settings": "U", "seed_theta": "f", "seed_J_max": "f", "generation": "i",
+           "history": "f", "X": "f", "F": "f", "rng_state": "U"}
+
+
+def _to_arrays(run, settings, seed_theta):
+    population = run.algorithm.pop
+    return {
+        "format": np.array(CHECKPOINT_FORMAT),
+        "settings": np.array(json.dumps(settings._asdict())),
+        "seed_theta": np.empty(0) if seed_theta is None else np.asarray(seed_theta, dtype=float),
+        "seed_J_max": np.array(run.seed_J_max),
+        "generation": np.array(len(run.history)),
+        "history": np.array(run.history, dtype=float),
+        "X": population.get("X"),
+        "F": population.get("F")[:, 0],
+        # PCG64's state is a dict of ints and a name: JSON, not a pickled Generator
+        "rng_state": np.array(json.dumps(run.algorithm.random_state.bit_generator.state)),
+    }
+
+
+def _save(path, arrays):
+    """Write the checkpoint atomically: under a unique temporary name in the same folder (no two
+    runs share it), then renamed over the old one, so that a kill mid-write leaves the previous
+    checkpoint whole."""
     path = Path(path)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    with open(tmp, "wb") as f:
-        dill.dump(state, f)
-    os.replace(tmp, path)  # a kill mid-write leaves the previous checkpoint whole
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **arrays)  # a file object: savez appends no .npz to the name
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        os.unlink(tmp)
+        raise
 
 
 def _load(path, settings, seed_theta):
+    """The run saved in `path`, or None where there is none yet."""
     if not path or not Path(path).is_file():
         return None
-    with open(path, "rb") as f:
-        state = dill.load(f)
-    same_seed = (state["seed_theta"] is None) == (seed_theta is None) and (
-        seed_theta is None or np.array_equal(state["seed_theta"], seed_theta))
-    if state["settings"]._replace(generations=settings.generations) != settings or not same_seed:
-        raise ValueError(f"checkpoint {path} belongs to another run ({state['settings']}); remove it or "
+    arrays = _read(path)
+    saved = _saved_settings(path, arrays["settings"])
+    if saved._replace(generations=settings.generations) != settings or not _same_seed(arrays["seed_theta"], seed_theta):
+        seeded = "with" if arrays["seed_theta"].size else "without"
+        raise ValueError(f"checkpoint {path} belongs to another run ({saved}, {seeded} a seed theta); remove it or "
                          "run with the same settings")
-    state["algorithm"].termination = type(state["algorithm"].termination)(settings.generations)
-    return state
+    _check_shapes(path, arrays, settings)
+    algorithm = _ga(settings, arrays["X"])
+    _restore(path, algorithm, arrays)
+    return _Run(algorithm, arrays["history"].tolist(), float(arrays["seed_J_max"]))
+
+
+def _read(path):
+    """The checkpoint's arrays, each present with its dtype kind; ValueError for anything else."""
+    with open(path, "rb") as f:
+        head = f.read(4)
+    # only a zip goes on to np.load: anything else (a pickle, say) is refused unread, and not with
+    # numpy's hint that it could be unpickled
+    if head != b"PK\x03\x04":
+        raise _not_a_checkpoint(path, f"no .npz file: it begins with {head!r}; a pickle, say, is never loaded")
+    try:
+        with np.load(path, allow_pickle=False) as npz:  # nor is an object array inside the zip
+            arrays = {name: npz[name] for name in npz.files}
+    except (OSError, ValueError, EOFError, RuntimeError, zipfile.BadZipFile, zlib.error) as error:
+        raise _not_a_checkpoint(path, f"unreadable: {type(error).__name__}: {error}") from None
+    if set(arrays) != set(_ARRAYS):
+        raise _not_a_checkpoint(path, f"it holds the arrays {sorted(arrays)}, not {sorted(_ARRAYS)}")
+    wrong = [name for name, kind in _ARRAYS.items() if arrays[name].dtype.kind != kind]
+    if wrong:
+        raise _not_a_checkpoint(path, f"wrong dtype of {', '.join(wrong)}")
+    if arrays["format"].ndim != 0 or str(arrays["format"]) != CHECKPOINT_FORMAT:
+        raise _not_a_checkpoint(path, f"format {arrays['format']!s:.80}, expected {CHECKPOINT_FORMAT!r}")
+    return arrays
+
+
+def _not_a_checkpoint(path, what):
+    return ValueError(f"checkpoint {path} is not a seacosim optimise checkpoint ({what}); remove it or "
+                      "choose another checkpoint file")
+
+
+def _saved_settings(path, text):
+    try:
+        return GASettings(**json.loads(str(text)))
+    except (ValueError, TypeError) as error:  # not JSON, or not GASettings' fields
+        raise _not_a_checkpoint(path, f"bad settings: {error}") from None
+
+
+def _same_seed(saved, seed_theta):
+    if seed_theta is None:
+        return saved.size == 0
+    return np.array_equal(saved, np.asarray(seed_theta, dtype=float))
+
+
+def _check_shapes(path, arrays, settings):
+    """The arrays agree with one another and with the settings: a damaged file stops here, not
+    somewhere inside pymoo."""
+    if arrays["generation"].shape != () or arrays["generation"] < 1:
+        raise _not_a_checkpoint(path, f"generation {arrays['generation']!s:.80}, expected one number >= 1")
+    expected = {"seed_J_max": (), "history": (int(arrays["generation"]),),
+                "X": (settings.population, N_COEFFICIENTS), "F": (settings.population,)}
+    for name, shape in expected.items():
+        if arrays[name].shape != shape:
+            raise _not_a_checkpoint(path, f"{name} has shape {arrays[name].shape}, expected {shape}")
+
+
+def _restore(path, algorithm, arrays):
+    """Put the GA where it stood after the checkpoint's generation, as its _initialize and tell
+    would have left it: its population (X and F are all that mating and survival read), its
+    optimum, its generation counter and its random generator."""
+    from pymoo.core.population import Population
+    from pymoo.util.optimum import filter_optimum
+
+    try:
+        algorithm.random_state.bit_generator.state = json.loads(str(arrays["rng_state"]))
+    except (ValueError, TypeError, KeyError) as error:
+        raise _not_a_checkpoint(path, f"bad random generator state: {type(error).__name__}: {error}") from None
+    algorithm.pop = Population.new(X=arrays["X"], F=arrays["F"][:, None])
+    algorithm.opt = filter_optimum(algorithm.pop, least_infeasible=True)
+    algorithm.n_iter = int(arrays["generation"]) + 1  # as tell() leaves it
+    algorithm.start_time = time.time()  # pymoo's own run time, that it reports when it terminates
+    algorithm.is_initialized = True

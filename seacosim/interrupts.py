@@ -1,0 +1,57 @@
+"""Ctrl-C and SIGTERM as exceptions raised where a run can stop cleanly.
+
+The FMUs' Python slaves run in the master's own interpreter: a KeyboardInterrupt raised inside
+one of their calls would be caught there and reported as an FMU error. Within `deferred()` a
+signal is held, and `check()` (the master calls it between steps) raises it; elsewhere it is
+raised at once, as Python does by default.
+"""
+
+import signal
+import threading
+from contextlib import contextmanager
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, handled as Ctrl-C is: the run stops and what it wrote is kept."""
+
+
+_state = {"depth": 0, "pending": None}
+
+
+def _handler(signum, frame):
+    interrupt = Terminated if signum == signal.SIGTERM else KeyboardInterrupt
+    if _state["depth"]:
+        _state["pending"] = interrupt
+        return
+    raise interrupt()
+
+
+def check():
+    """Raise the signal held since the last check, if any."""
+    pending, _state["pending"] = _state["pending"], None
+    if pending is not None:
+        raise pending()
+
+
+@contextmanager
+def deferred():
+    _state["depth"] += 1
+    try:
+        yield
+    finally:
+        _state["depth"] -= 1
+    check()
+
+
+@contextmanager
+def handled():
+    """SIGINT and SIGTERM through `_handler` for the block (main thread only; elsewhere a no-op)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, _handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -1,0 +1,167 @@
+"""What the master refuses before a run, naming the item (two drivers of one input, SSD
+connector types, times and steps, Integer and Boolean values, --set on a connected input),
+what `validate` refuses alike, and how results leave a run: whole rows, flushed, kept on
+SIGTERM, never a NaN printed as a number."""
+
+import csv
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+
+from seacosim.cli import main
+from seacosim.orchestration import workdirs
+from seacosim.orchestration.system import SystemFileError, apply_overrides, load_system
+from seacosim.orchestration.master import run
+
+from test_cosim import system_copy
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace('<ssd:Connection startElement="Plant" startConnector="u" endElement="Power" endConnector="u"/>',
+                         '<ssd:Connection startElement="Plant" startConnector="u" endElement="Power" endConnector="u"/>'
+                         '<ssd:Connection startElement="Plant" startConnector="v" endElement="Power" endConnector="u"/>'),
+     "input Power.u has two connections, from Plant.u and from Plant.v"),
+    (lambda t: t.replace('<ssd:Connector name="a" kind="input"><ssc:Real/>', '<ssd:Connector name="a" kind="input"><ssc:Integer/>'),
+     "component Power: SSD connector 'a' is declared Integer, the FMU's variable is Real"),
+    (lambda t: t.replace('<ssd:Connector name="P" kind="output">', '<ssd:Connector name="P" kind="input">'),
+     "component Power: SSD connector 'P' is declared input, the FMU's variable is a output"),
+    (lambda t: t.replace('<ssd:Connector name="E" kind="output">', '<ssd:Connector name="Energy" kind="output">'),
+     "component Power: SSD connector 'Energy': ThrusterPower.fmu has no such variable"),
+    (lambda t: t.replace('stopTime="1600"', 'stopTime="INF"'), "DefaultExperiment stopTime = 'INF' is not finite"),
+    (lambda t: t.replace('baseStepSize="0.1"', 'baseStepSize="nan"'), "baseStepSize = 'nan' is not finite"),
+])
+def test_broken_system_is_refused_naming_the_item(tmp_path, fmu_dir, edit, message):
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, edit)
+    with pytest.raises(SystemFileError) as error:
+        load_system(folder)
+    assert message in str(error.value)
+    assert main(["validate", str(folder), "--fmus", str(fmu_dir)]) == 1  # validate refuses it alike
+
+
+@pytest.mark.parametrize("value, message", [
+    ("1.99", "is not a 32-bit integer"), ("2.9", "is not a 32-bit integer"),
+    ("4294967298", "is not a 32-bit integer"), ("7", "is outside ["), ("NaN", "is not finite"),
+])
+def test_integer_parameters_are_not_truncated_or_wrapped(tmp_path, fmu_dir, value, message):
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir)
+    ssv = folder / "fourier.ssv"
+    # a Real value for the Integer parameter (an SSV's Integer element is schema-checked by fmpy)
+    ssv.write_text(ssv.read_text().replace('name="failed_thruster"><ssv:Integer value="1"/>',
+                                           f'name="failed_thruster"><ssv:Real value="{value}"/>'))
+    with pytest.raises(SystemFileError, match=r"component Controller: parameter failed_thruster = .*"
+                                              + message.replace("[", r"\[")):
+        load_system(folder)
+    system = load_system(system_copy(tmp_path / "b", "medusa_fourier", fmu_dir))
+    with pytest.raises(SystemFileError, match=message.replace("[", r"\[")):
+        apply_overrides(system, [f"Plant.failed_thruster={value}"])
+
+
+def test_set_on_a_connected_input_is_refused(fmu_dir):
+    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--fmus", str(fmu_dir),
+                           "--set", "Power.u=1.0"], capture_output=True, text=True)
+    assert done.returncode == 2
+    assert "Power.u is connected to Plant.u" in done.stderr and "Traceback" not in done.stderr
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--step-size", "0.3", "--stop-time", "1"], "step size 0.3 s does not divide the run from 0 to 1 s"),
+    (["--stop-time", "nan"], "stop time nan is not finite"),
+    (["--step-size", "inf"], "step size inf is not finite"),
+])
+def test_times_and_steps_are_checked_before_any_fmu_runs(fmu_dir, options, message, capsys):
+    assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), *options]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_a_non_finite_result_is_an_error_and_json_stays_json(fmu_dir, capsys):
+    assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), "--set", "Plant.K=1", "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""  # nothing half-printed on stdout
+    assert "is inf" in captured.err or "non-finite" in captured.err
+    assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), "--stop-time", "5", "--json"]) == 0
+    out = capsys.readouterr().out
+    json.loads(out)  # stdout holds the JSON object only: warnings and FMU logs go to stderr
+    assert len(out.strip().splitlines()) == 1
+
+
+def test_lambda_outside_0_1_is_refused_for_every_law(capsys):
+    for argv in (["simulate", "--law", "fourier", "--lambda", "1.5"], ["simulate", "--law", "switching", "--lambda", "-0.1"],
+                 ["compare-mpc", "--lambdas", "0.5,2"]):
+        assert main(argv) == 2
+        assert "must lie in [0, 1]" in capsys.readouterr().err
+
+
+def test_a_coefficient_table_with_infinite_values_is_refused(tmp_path):
+    from seacosim.controllers.fourier_homing.coefficients import TABLE_B8, load_table
+
+    broken = tmp_path / "table.csv"
+    broken.write_text(Path(TABLE_B8).read_text().replace("0.05,", "0.05,inf,", 1).replace(",inf,", ",inf,", 1))
+    lines = Path(TABLE_B8).read_text().splitlines()
+    data = [i for i, line in enumerate(lines) if line[:1].isdigit()]
+    fields = lines[data[0]].split(",")
+    fields[3] = "inf"
+    lines[data[0]] = ",".join(fields)
+    broken.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ValueError, match="holds a value that is not finite"):
+        load_table(broken)
+
+
+def _stream_run(fmu_dir, output, stop_time):
+    return subprocess.Popen([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--fmus", str(fmu_dir),
+                             "--stop-time", str(stop_time), "--output", str(output)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _whole_rows(path):
+    text = path.read_text()
+    assert text.endswith("\n")  # a complete last row
+    rows = list(csv.reader(text.splitlines()))
+    assert all(len(row) == len(rows[0]) for row in rows)
+    return rows
+
+
+@pytest.mark.parametrize("signum, status, message", [(signal.SIGTERM, 143, "terminated (SIGTERM)"),
+                                                     (signal.SIGINT, 130, "interrupted")])
+def test_result_csv_is_flushed_while_running_and_kept_on_a_signal(tmp_path, fmu_dir, signum, status, message):
+    output = tmp_path / "run.csv"
+    process = _stream_run(fmu_dir, output, 1_000_000)  # far longer than the test waits
+    try:
+        deadline = time.monotonic() + 120
+        while (not output.is_file() or len(output.read_bytes().splitlines()) < 3) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        first = len(_whole_rows(output))
+        time.sleep(2.5)  # at least two flushes' worth of wall time
+        second = len(_whole_rows(output))
+        assert second > first > 1  # rows reach the disk during the run, not at its end
+        process.send_signal(signum)
+        _, err = process.communicate(timeout=60)
+    finally:
+        process.kill()
+    assert process.returncode == status and message in err and "Traceback" not in err
+    rows = _whole_rows(output)
+    assert len(rows) >= second
+    times = [float(r[0]) for r in rows[1:]]
+    assert times == pytest.approx([0.1 * i for i in range(len(times))])
+
+
+def test_extraction_folders_of_a_killed_run_are_removed_by_the_next(fmu_dir, tmp_path):
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()  # a process id that no longer runs
+    stale = Path(tempfile.gettempdir()) / f"seacosim_fmu_{dead.pid}_leftover"
+    stale.mkdir(exist_ok=True)
+    (stale / "binaries").mkdir(exist_ok=True)
+    mine = Path(workdirs.private_dir("fmu"))  # this process's: kept
+    try:
+        system = load_system(system_copy(tmp_path, "medusa_fourier", fmu_dir))
+        assert not stale.exists() and mine.exists()
+        run(system, stop_time=0.2)
+    finally:
+        mine.rmdir()
