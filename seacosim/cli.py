@@ -10,7 +10,7 @@ from pathlib import Path
 
 from .controllers.fourier_homing.coefficients import TABLE_B8
 from . import interrupts
-from .conventions import FAILED_PORT, FAILED_STARBOARD
+from .conventions import FAILED_PORT, FAILED_STARBOARD, MAX_SUBSTEPS
 from .fmus.medusa_plant.model import MedusaParams
 from .orchestration.homing.closed_loop import HomingSetup
 
@@ -23,6 +23,8 @@ def setup_from_args(args):
     """HomingSetup from --dt/--tf/... ; ValueError naming the bad option."""
     if not args.dt > 0:
         raise ValueError(f"dT (--dt) must be > 0, got {args.dt}")
+    if not 1 <= args.substeps <= MAX_SUBSTEPS:
+        raise ValueError(f"--substeps must lie in [1, {MAX_SUBSTEPS}], got {args.substeps}")
     n_steps = round(args.tf / args.dt)
     if n_steps < 1 or abs(n_steps * args.dt - args.tf) > 1e-9 * max(1.0, args.tf):
         raise ValueError(f"T_f (--tf {args.tf}) must be a positive multiple of dT (--dt {args.dt})")

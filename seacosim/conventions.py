@@ -10,6 +10,10 @@ FAILED_NONE = 0
 FAILED_STARBOARD = 1
 FAILED_PORT = 2
 
+# Euler sub-steps per communication step of the plants: bounded so that a mistyped value cannot
+# stall a host (10^4 sub-steps of MEDUSA's 0.1 s step are 10 us each, far finer than it needs)
+MAX_SUBSTEPS = 10000
+
 
 @jitable
 def saturate(a, a_min, a_max):

@@ -165,3 +165,21 @@ def test_extraction_folders_of_a_killed_run_are_removed_by_the_next(fmu_dir, tmp
         run(system, stop_time=0.2)
     finally:
         mine.rmdir()
+
+
+def test_substeps_have_an_upper_bound(tmp_path, fmu_dir, capsys):
+    system = load_system(system_copy(tmp_path, "medusa_fourier", fmu_dir))
+    with pytest.raises(SystemFileError, match=r"parameter substeps = '100000' is outside \[1, 10000\]"):
+        apply_overrides(system, ["Plant.substeps=100000"])
+    assert main(["simulate", "--law", "switching", "--substeps", "100000"]) == 2
+    assert "--substeps must lie in [1, 10000]" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("output", ["/dev/full", "{tmp}/a_file/run.csv"])
+def test_an_output_that_cannot_be_written_is_one_line(tmp_path, fmu_dir, output):
+    (tmp_path / "a_file").write_text("not a folder")
+    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--fmus", str(fmu_dir),
+                           "--stop-time", "2", "--output", output.format(tmp=tmp_path)], capture_output=True, text=True)
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    lines = [line for line in done.stderr.splitlines() if line.startswith("seacosim run: error:")]
+    assert len(lines) == 1 and ("No space left" in lines[0] or "a_file" in lines[0])  # the cause, named

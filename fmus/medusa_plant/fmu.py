@@ -1,11 +1,10 @@
 """MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI 2.0 co-simulation ports."""
 
-from ...conventions import FAILED_NONE, FAILED_PORT, saturate
+from ...conventions import FAILED_NONE, FAILED_PORT, MAX_SUBSTEPS, saturate
 from .model import MedusaParams, PlantConditions, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
 from ...fmi_slave import INPUT, PARAMETER, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
-
 
 
 class MedusaPlant(Fmi2Slave):
@@ -25,7 +24,8 @@ class MedusaPlant(Fmi2Slave):
              min=FAILED_NONE, max=FAILED_PORT, integer=True, tunable=True),
         Port("fault_time", PARAMETER, "s", "time from which the failed thruster produces no thrust (tunable)",
              tunable=True),
-        Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1, integer=True),
+        Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1,
+             max=MAX_SUBSTEPS, integer=True),
     ) + parameter_ports(MedusaParams)
 
     def initialize(self):

@@ -2,6 +2,7 @@
 
 from .model import TortugaPlantParams, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
+from ...conventions import MAX_SUBSTEPS
 from ...fmi_slave import INPUT, PARAMETER, Port, parameter_ports
 from ...fmi_slave import CheckedSlave as Fmi2Slave
 
@@ -15,7 +16,8 @@ class TortugaPlant(Fmi2Slave):
         Port("N_z", INPUT, "N.m", "yaw moment"),
         *CURRENT_INPUTS,
         *POSE_OUTPUTS,
-        Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1, integer=True),
+        Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1,
+             max=MAX_SUBSTEPS, integer=True),
     ) + parameter_ports(TortugaPlantParams)
 
     def advance(self, t, h):
