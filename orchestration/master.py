@@ -22,10 +22,12 @@ import io
 import math
 import shutil
 import sys
+import tempfile
 import time
 
 from ctypes import byref
 
+import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
@@ -188,7 +190,8 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
     what the scenario makes of them; its log lists the events applied. With `pacer`
     (`realtime.Pacer`), each step starts when the pacer says; `instance_factory(component)`
     makes the instance of each component (default: an FMU `Instance`; a HIL run gives remote
-    components a `remote.RemoteInstance`)."""
+    components a `remote.RemoteInstance`). The rows come back as an (n, columns) float array
+    mapped from a temporary file (`RowSpool`), so a long run does not grow in memory."""
     if algorithm not in (GAUSS_SEIDEL, JACOBI):
         raise SystemFileError(f"algorithm must be {GAUSS_SEIDEL} or {JACOBI}, got {algorithm!r}")
     start = system.start_time
@@ -205,13 +208,14 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
         inputs_of[c.target].append(c)
     input_names = {name: [c.input for c in links] for name, links in inputs_of.items()}
     instances = {}
-    rows = []
+    rows = None
     writer = file = None
     try:
         with deferred():  # Ctrl-C and SIGTERM between steps, not inside an FMU's Python code
             for name in order:
                 instances[name] = (instance_factory or Instance)(system.components[name])
             columns = ["time"] + [f"{name}.{v.name}" for name in order for v in instances[name].outputs]
+            rows = RowSpool(len(columns))
             if output is not None:
                 file = ResultFile(output)
                 writer = csv.writer(file.pending, quoting=csv.QUOTE_NONNUMERIC)
@@ -254,8 +258,10 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
                     break
                 for name in order:
                     _call(instances[name], t, instances[name].fmu.doStep, currentCommunicationPoint=t, communicationStepSize=h)
-            return columns, rows
+            return columns, rows.array()
     finally:
+        if rows is not None:
+            rows.close()
         if file:
             file.close()
         for inst in instances.values():
@@ -277,6 +283,30 @@ def step_count(name, start, stop, h):
         raise SystemFileError(f"step size {h} s does not divide the run from {start:g} to {stop:g} s "
                               f"({steps:.6g} steps); choose a step size or stop time that gives whole steps")
     return round(steps)
+
+
+class RowSpool:
+    """The run's rows, spooled as float64 to an unnamed temporary file and mapped back read-only
+    when the run ends: the process's memory stays flat however long the run, since the OS pages
+    the map in only as it is read (and out again under pressure)."""
+
+    def __init__(self, width):
+        self.file = tempfile.TemporaryFile()
+        self.width, self.count = width, 0
+
+    def append(self, row):
+        self.file.write(np.asarray(row, dtype=float).tobytes())
+        self.count += 1
+
+    def array(self):
+        """The rows as an (n, width) array; a file-backed map, not a copy."""
+        if not self.count:
+            return np.empty((0, self.width))
+        self.file.flush()
+        return np.memmap(self.file, dtype=float, mode="r", shape=(self.count, self.width))
+
+    def close(self):
+        self.file.close()  # a map handed out keeps its own reference to the data
 
 
 class ResultFile:

@@ -60,7 +60,7 @@ def test_noise_is_reproducible_with_the_seed(tmp_path, fmu_dir):
     runs = [run_system("medusa_fourier", stop_time=20.0, fmu_dir=fmu_dir,
                        scenario=scenario_file(tmp_path, text.format(seed), f"s{k}.yaml")).rows
             for k, seed in enumerate((3, 3, 4))]
-    assert runs[0] == runs[1] and runs[0] != runs[2]
+    assert np.array_equal(runs[0], runs[1]) and not np.array_equal(runs[0], runs[2])
 
 
 def test_events_appear_in_the_results(tmp_path, fmu_dir, capsys):

@@ -183,3 +183,19 @@ def test_an_output_that_cannot_be_written_is_one_line(tmp_path, fmu_dir, output)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     lines = [line for line in done.stderr.splitlines() if line.startswith("seacosim run: error:")]
     assert len(lines) == 1 and ("No space left" in lines[0] or "a_file" in lines[0])  # the cause, named
+
+
+def test_a_long_run_does_not_grow_in_memory(tmp_path, fmu_dir):
+    """Rows are spooled to a temporary file, not held: ten times the steps, the same peak of
+    Python allocations (lists of floats would take about 4 MB more here)."""
+    import tracemalloc
+
+    peaks = []
+    for k, stop_time in enumerate((100.0, 100.0, 1000.0)):  # the first warms up (imports, caches)
+        system = load_system(system_copy(tmp_path / str(k), "medusa_fourier", fmu_dir))
+        tracemalloc.start()
+        columns, rows = run(system, stop_time=stop_time, output=tmp_path / f"{k}.csv")
+        peaks.append(tracemalloc.get_traced_memory()[1])
+        tracemalloc.stop()
+        assert rows.shape == (round(stop_time / 0.1) + 1, len(columns))
+    assert peaks[2] - peaks[1] < 500_000, peaks

@@ -38,9 +38,9 @@ def homing_metrics(columns, rows, system, R_f=5.0):
     """
     names = {c.model.modelName: c.name for c in system.components.values()}
     plant = names.get("MedusaPlant")
-    if plant is None or not rows:
+    if plant is None or len(rows) == 0:
         return None
-    data = np.array(rows, dtype=float)
+    data = np.asarray(rows, dtype=float)
     t = data[:, 0]
     x_r, y_r = _recovery_point(system)
     d2 = (data[:, columns.index(f"{plant}.x")] - x_r) ** 2 + (data[:, columns.index(f"{plant}.y")] - y_r) ** 2
@@ -71,7 +71,7 @@ def plot_run(columns, rows, system, path, R_f=5.0):
 
     names = {c.model.modelName: c.name for c in system.components.values()}
     plant = names["MedusaPlant"]
-    data = np.array(rows, dtype=float)
+    data = np.asarray(rows, dtype=float)
     controller = next(c.name for c in system.components.values() if c.name != plant and
                       f"{c.name}.a_port" in columns)
     run = {

@@ -38,10 +38,10 @@ def _speed_along(columns, data, system):
 def tortuga_metrics(columns, rows, system):
     """The metrics of a run with a TortugaPlant, or None for another system."""
     names = _names(system)
-    if "TortugaPlant" not in names or not rows:
+    if "TortugaPlant" not in names or len(rows) == 0:
         return None
     plant, controller = names["TortugaPlant"], names["TortugaVelocity"]
-    data = np.array(rows, dtype=float)
+    data = np.asarray(rows, dtype=float)
     col = lambda name: data[:, columns.index(f"{plant}.{name}")]  # noqa: E731
     psi, u, v = col("psi"), col("u"), col("v")
     beta_body, along = _speed_along(columns, data, system)
@@ -85,7 +85,7 @@ def plot_run(columns, rows, system, path):
 
     names = _names(system)
     plant = names["TortugaPlant"]
-    data = np.array(rows, dtype=float)
+    data = np.asarray(rows, dtype=float)
     t = data[:, 0]
     col = lambda name: data[:, columns.index(name)]  # noqa: E731
     _, along = _speed_along(columns, data, system)
