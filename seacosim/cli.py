@@ -245,7 +245,7 @@ def cmd_build(args):
 def cmd_validate(args):
     from fmpy.validation import validate_fmu
 
-    from .orchestration.master import resolution_order
+    from .orchestration.master import resolution_order, step_count
     from .orchestration.shipped import SYSTEMS, resolve_system
     from .orchestration.system import SystemFileError, open_system
 
@@ -259,6 +259,8 @@ def cmd_validate(args):
             try:
                 with open_system(resolve_system(target), args.fmus) as system:
                     resolution_order(system)
+                    if system.stop_time is not None and system.step_size is not None:  # as `run` would
+                        step_count(system.name, system.start_time, system.stop_time, system.step_size)
                 problems = []
                 for warning in system.warnings:
                     print(f"{target}: warning: {warning}")

@@ -2,18 +2,28 @@
 
 An FMU wrapper (`fmu.py` of a component) lists its ports as `Port` tuples and implements
 `advance(t, h)`; this class registers the variables, keeps the metadata the build writes into
-modelDescription.xml (units, ranges), and guards the FMI calls:
+modelDescription.xml (units, ranges), and guards the FMI calls, so no wrapper repeats a check:
 
 - a non-finite value, or a parameter outside its [min, max], is not taken: the variable keeps
-  its last good value, the FMU logs an error naming it, and the next doStep is refused (the
-  master sees a non-OK status, the host process is not harmed);
-- a doStep with a non-positive step size is refused with an error, and one that would leave a
-  non-finite output is undone (the state stays that of the last good communication point);
-- the FMU's binary (`native/fmi2_python.c`) turns a refused doStep into fmi2Discard and a
-  Python exception into fmi2Error; the log message of a refusal carries status fmi2Error;
+  its last good value, the FMU logs an error naming it, and the next doStep is refused with
+  fmi2Discard (the master sees a non-OK status, the host process is not harmed);
+- a call against FMI 2.0's rules is refused with fmi2Error and a log line saying why, and
+  changes nothing: an unknown value reference or one of another type, setting an output,
+  changing a fixed parameter after initialisation, setting anything after fmi2Terminate, a
+  doStep before fmi2ExitInitializationMode or after fmi2Terminate, a non-finite time or step,
+  a step size <= 0, a time before the end of the last step, the calls of initialisation out of
+  order (these raise CallError, which the binary turns into fmi2Error);
+- a doStep that would leave a non-finite output, or in which the model raises, is undone (the
+  state stays that of the last good communication point) and logged: fmi2Discard for a
+  numerical failure (ValueError, ArithmeticError), fmi2Error for any other exception, never
+  fmi2Fatal; after a discarded step fmi2GetBooleanStatus(fmi2Terminated) is true;
 - `warn_once` logs a warning the first time, for conditions such as a saturated command;
-- get/set FMU state covers every port value and the attributes listed in `hidden_state`, so
-  a replay after a restore is bit-identical.
+- get/set FMU state covers every port value, the attributes listed in `hidden_state`, the time
+  and the mode, so a replay after a restore is bit-identical; a state names its FMU (model and
+  build) and is restored, in memory or serialized, only into that FMU and only if every value
+  in it passes the checks of a set;
+- a `sampled` slave (a controller whose output() plans or holds a configuration) keeps what
+  computing its outputs changed only at doStep: reading outputs never changes its state.
 
 pythonfmu's builder finds the slave class with the pattern "class Name(Fmi2Slave):", so a
 wrapper imports this class under the name Fmi2Slave.
@@ -23,6 +33,7 @@ first instance; a host may delete that folder and instantiate again from a fresh
 files are read through `resource(path)`, in this instance's own resources folder.
 """
 
+import json
 import math
 import sys
 from pathlib import Path
@@ -30,7 +41,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from pythonfmu import Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
+from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.default_experiment import DefaultExperiment
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
@@ -67,9 +78,86 @@ def _typed(port, value):
     return str(value) if port.text else int(value) if port.integer else float(value)
 
 
+class CallError(Exception):
+    """An FMI call the FMU refuses or could not complete: the FMU's binary logs the message
+    (category logStatusError) and returns fmi2Error. A refused call changes nothing."""
+
+
+# the modes of FMI 2.0's co-simulation state machine that the checks need
+INSTANTIATED, INITIALIZATION, STEP, TERMINATED = "instantiated", "initialization mode", "step mode", "terminated"
+MODES = (INSTANTIATED, INITIALIZATION, STEP, TERMINATED)
+STATE_TAG = "seacosim FMU state 1"  # marks a state (in memory or serialized) as one of these FMUs'
+_TYPES = {Real: float, Integer: int, Boolean: bool, String: str}
+
+
+def _bad_value(port, value):
+    """Why `value` cannot be port's value (a sentence naming it), or None."""
+    if port.text:
+        return None if isinstance(value, str) else f"{port.name} = {value!r}, which is not a string"
+    if isinstance(value, bool) or not isinstance(value, int if port.integer else (int, float)):
+        return f"{port.name} = {value!r}, which is not {'an integer' if port.integer else 'a number'}"
+    if not math.isfinite(value):
+        return f"{port.name} = {value} is not a finite number"
+    if (port.min is not None and value < port.min) or (port.max is not None and value > port.max):
+        return f"{port.name} = {value} is outside [{port.min}, {port.max}] {port.unit}"
+    return None
+
+
+def _copy(value):
+    """A copy that a later in-place change of the slave's value cannot reach (values hold numbers)."""
+    return list(value) if isinstance(value, list) else value.copy() if isinstance(value, np.ndarray) else value
+
+
+def _plain(value):
+    """`value` in JSON's types (an array as {"ndarray": [...]}), so a state serializes as it is."""
+    if isinstance(value, np.ndarray):
+        return {"ndarray": [_plain(v) for v in value.tolist()]}
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {key: _plain(v) for key, v in value.items()}
+    return value
+
+
+def _unplain(value):
+    if isinstance(value, dict) and set(value) == {"ndarray"} and isinstance(value["ndarray"], list):
+        return np.array(value["ndarray"], dtype=float)
+    if isinstance(value, list):
+        return [_unplain(v) for v in value]
+    return value
+
+
+def _valid_hidden(value, current):
+    """Whether a restored hidden value is finite data of the current value's kind (and length)."""
+    def finite(v):
+        if v is None or isinstance(v, (bool, str)):
+            return True
+        if isinstance(v, (int, float)):
+            return math.isfinite(v)
+        if isinstance(v, np.ndarray):
+            return bool(np.all(np.isfinite(v)))
+        return isinstance(v, list) and all(finite(x) for x in v)
+
+    def kind(v):
+        if v is None:
+            return None
+        if isinstance(v, (list, tuple, np.ndarray)):
+            return "sequence", len(v)
+        return "number" if isinstance(v, (int, float, np.generic)) and not isinstance(v, bool) else type(v).__name__
+
+    return finite(value) and (kind(value) is None or kind(current) is None or kind(value) == kind(current))
+
+
 class CheckedSlave(Fmi2Slave):
     ports: tuple = ()
-    hidden_state: tuple = ()  # attribute names that are state but not ports
+    hidden_state: tuple = ()  # attribute names that are state but not ports (set in __init__)
+    # True where output() updates hidden state (a plan, a held configuration): a sampled
+    # controller. Its outputs are then evaluated without keeping what that evaluation changed,
+    # and the change is kept once per step, at the start of doStep with the inputs of t, so
+    # the outputs do not depend on how often or when a host reads them.
+    sampled = False
     default_experiment = DefaultExperiment(start_time=0.0, stop_time=1600.0, step_size=0.1)
     author = "seacosim"
     license = "MIT"
@@ -78,9 +166,14 @@ class CheckedSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self.invalid = {}  # port name -> reason, while an unusable value is pending
         self.warned = []
+        self.mode = INSTANTIATED
+        self.time = 0.0  # the communication point: the start time, then the end of the last step
+        self.discarded = False  # the last doStep was discarded: the slave cannot go on by itself
         for port in self.ports:
             setattr(self, port.name, _typed(port, port.start))
             self.register_variable(self._variable(port))
+        self._port_of = {vr: port for vr, port in zip(self.vars, self.ports)}
+        self._outputs = [port for port in self.ports if port.kind == OUTPUT]
 
     def _variable(self, port):
         kind = String if port.text else Integer if port.integer else Real
@@ -110,13 +203,9 @@ class CheckedSlave(Fmi2Slave):
 
     def _set(self, port, value):
         value = _typed(port, value)
-        if port.text:
-            self.invalid.pop(port.name, None)
-            setattr(self, port.name, value)
-        elif not math.isfinite(value):
-            self._refuse(port.name, f"{port.name} = {value} is not a finite number")
-        elif (port.min is not None and value < port.min) or (port.max is not None and value > port.max):
-            self._refuse(port.name, f"{port.name} = {value} is outside [{port.min}, {port.max}] {port.unit}")
+        reason = _bad_value(port, value)
+        if reason:
+            self._refuse(port.name, reason)
         else:
             self.invalid.pop(port.name, None)
             setattr(self, port.name, value)
@@ -125,9 +214,69 @@ class CheckedSlave(Fmi2Slave):
         self.invalid[name] = reason
         self.log(f"{reason}; the value is not taken and doStep is refused until it is set again", Fmi2Status.error)
 
-    def get_real(self, vrs):
+    # ---- fmi2Get* / fmi2Set*: every value reference is checked before anything is read or set ----
+
+    def _checked(self, vrs, kind, setting=False):
+        for vr in vrs:
+            variable = self.vars.get(vr)
+            if variable is None:
+                raise CallError(f"value reference {vr} is not a variable of {self.modelName} (its value references "
+                                f"are 0 to {len(self.vars) - 1})")
+            if not isinstance(variable, kind):
+                raise CallError(f"value reference {vr} ({variable.name}) is of type {type(variable).__name__}, "
+                                f"not {kind.__name__}")
+            if setting:
+                self._check_settable(self._port_of[vr])
+
+    def _check_settable(self, port):
+        """FMI 2.0's rules for fmi2Set* in co-simulation (section 4.2.4)."""
+        if port.kind == OUTPUT:
+            raise CallError(f"{port.name} is an output (causality output): a host cannot set it")
+        if self.mode == TERMINATED:
+            raise CallError(f"{port.name} cannot be set after fmi2Terminate")
+        if port.kind == PARAMETER and not port.tunable and self.mode == STEP:
+            raise CallError(f"{port.name} is a fixed parameter (variability fixed): it cannot change after "
+                            "initialisation (fmi2ExitInitializationMode); inputs and tunable parameters can")
+
+    def _get(self, vrs, kind):
+        self._checked(vrs, kind)
         with np.errstate(all="ignore"):  # a non-finite output is reported by doStep
-            return super().get_real(vrs)
+            if not self.sampled:
+                return [_TYPES[kind](self.vars[vr].getter()) for vr in vrs]
+            before = self._snapshot()
+            try:
+                return [_TYPES[kind](self.vars[vr].getter()) for vr in vrs]
+            finally:  # reading leaves the state as it was (a warning once logged stays logged)
+                self._restore(before, keep_warned=True)
+
+    def _put(self, vrs, values, kind):
+        self._checked(vrs, kind, setting=True)
+        for vr, value in zip(vrs, values):
+            self.vars[vr].setter(value)
+
+    def get_real(self, vrs):
+        return self._get(vrs, Real)
+
+    def get_integer(self, vrs):
+        return self._get(vrs, Integer)
+
+    def get_boolean(self, vrs):
+        return self._get(vrs, Boolean)
+
+    def get_string(self, vrs):
+        return self._get(vrs, String)
+
+    def set_real(self, vrs, values):
+        self._put(vrs, values, Real)
+
+    def set_integer(self, vrs, values):
+        self._put(vrs, values, Integer)
+
+    def set_boolean(self, vrs, values):
+        self._put(vrs, values, Boolean)
+
+    def set_string(self, vrs, values):
+        self._put(vrs, values, String)
 
     def resource(self, path):
         """A data file of the component (a path beside its module) in this instance's resources
@@ -151,43 +300,165 @@ class CheckedSlave(Fmi2Slave):
             self.warned.append(key)
             self.log(message, Fmi2Status.warning)
 
+    # ---- the state machine ----
+
+    def _require(self, mode, call):
+        if self.mode != mode:
+            raise CallError(f"{call} is not allowed in mode '{self.mode}' (only in '{mode}')")
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._require(INSTANTIATED, "fmi2SetupExperiment")
+        if not math.isfinite(start_time) or (stop_time is not None and not stop_time >= start_time):
+            raise CallError(f"fmi2SetupExperiment: start time {start_time} must be finite and stop time {stop_time} "
+                            "not before it")
+        self.time = float(start_time)
+
+    def enter_initialization_mode(self):
+        self._require(INSTANTIATED, "fmi2EnterInitializationMode")
+        self.mode = INITIALIZATION
+
     def exit_initialization_mode(self):
-        if not self.invalid:
-            self.initialize()
+        self._require(INITIALIZATION, "fmi2ExitInitializationMode")
+        # run with a pending bad value too (it kept its last good one): the next doStep is refused
+        # anyway, and a fixed parameter cannot be set again after this point
+        self.initialize()
+        self.mode = STEP
 
     def initialize(self):
         """Called once parameters and start values are set (exit from initialisation mode)."""
 
+    def terminate(self):
+        self.mode = TERMINATED
+
+    def _terminated_status(self):
+        """fmi2GetBooleanStatus(fmi2Terminated): after a discarded step the slave cannot go on by
+        itself (the same call would be refused again), so a master that asks stops instead of
+        retrying for ever (fmpy's simulate_fmu does)."""
+        return self.discarded or self.mode == TERMINATED
+
+    def _check_step(self, t, h):
+        if self.mode != STEP:
+            raise CallError(f"doStep at t = {t} refused: " + (
+                "the instance is terminated (fmi2Terminate)" if self.mode == TERMINATED else
+                f"the instance is not initialised (mode '{self.mode}'); doStep needs fmi2ExitInitializationMode "
+                "first"))
+        if not (math.isfinite(t) and math.isfinite(h)):
+            raise CallError(f"doStep refused: time {t} and step size {h} must be finite numbers")
+        if not h > 0:
+            raise CallError(f"doStep at t = {t} refused: step size {h} must be > 0")
+        # a master's t = t0 + i h may differ from our sum of steps by rounding
+        if t < self.time - 1e-9 * max(1.0, abs(self.time)):
+            raise CallError(f"doStep at t = {t} refused: time cannot go backwards, the last step ended at "
+                            f"t = {self.time} (restore an earlier FMU state to go back)")
+
     def do_step(self, current_time, step_size):
+        self._check_step(current_time, step_size)
         if self.invalid:
             self.log(f"doStep at t = {current_time} refused: " + "; ".join(self.invalid.values()), Fmi2Status.error)
+            self.discarded = True
             return False
-        if not step_size > 0:
-            self.log(f"doStep at t = {current_time} refused: step size {step_size} must be > 0", Fmi2Status.error)
-            return False
-        before = self._get_fmu_state()
+        before = self._snapshot()
         try:
             with np.errstate(all="ignore"):  # a bad value is reported below, through the FMI log
+                self.time = current_time
+                # a sampled controller keeps here what its outputs at t, with the inputs of t, made of it
+                values = {port.name: self.output(port.name) for port in self._outputs} if self.sampled else None
                 self.advance(current_time, step_size)
-            bad = [port.name for port in self.ports if port.kind == OUTPUT and not math.isfinite(self.output(port.name))]
+                self.time = current_time + step_size
+                if values is None:
+                    values = {port.name: self.output(port.name) for port in self._outputs}
+            bad = [name for name, value in values.items() if not math.isfinite(value)]
             if bad:
                 raise ValueError(f"non-finite {', '.join(bad)} (step size {step_size} too large?)")
-        except ValueError as error:
-            self._set_fmu_state(before)  # the state stays that of the last good communication point
+        except (ValueError, ArithmeticError) as error:  # numerical: a master may retry with a shorter step
+            self._restore(before)  # the state stays that of the last good communication point
             self.log(f"doStep at t = {current_time} failed and was undone: {error}", Fmi2Status.error)
+            self.discarded = True
             return False
+        except Exception as error:  # a fault of the model: fmi2Error, the state undone all the same
+            self._restore(before)
+            raise CallError(f"doStep at t = {current_time} failed and was undone: {type(error).__name__}: "
+                            f"{error}") from error
+        except BaseException:  # SystemExit, KeyboardInterrupt: undone too, and passed on (fmi2Error)
+            self._restore(before)
+            raise
+        self.discarded = False
         return True
 
     def advance(self, t, h):
         """Advance the component's state from t to t + h."""
 
-    def _get_fmu_state(self):
-        names = [port.name for port in self.ports if port.kind != OUTPUT or hasattr(self, port.name)]
-        state = {name: getattr(self, name) for name in names + list(self.hidden_state)}
-        state["warned"] = list(self.warned)
+    # ---- FMU state: every port value, the attributes of hidden_state, the time, the mode and the
+    #      warnings logged, so a replay after a restore is bit-identical. A state carries its FMU
+    #      (model name and build: the bundle package, named after the hash of its code) and is
+    #      restored only after every value in it has passed the checks of a set. ----
+
+    def _state_names(self):
+        return [port.name for port in self.ports] + list(self.hidden_state)
+
+    def _snapshot(self):
+        state = {name: _copy(getattr(self, name)) for name in self._state_names()}
+        state.update(time=self.time, mode=self.mode, warned=list(self.warned))
         return state
 
-    def _set_fmu_state(self, state):
+    def _restore(self, state, keep_warned=False):
         for name, value in state.items():
-            setattr(self, name, list(value) if name == "warned" else value)
+            if name == "warned":
+                if not keep_warned:  # a key given as a tuple comes back from JSON as a list
+                    self.warned = [tuple(key) if isinstance(key, list) else key for key in value]
+            else:
+                setattr(self, name, _copy(value))
+
+    def _build(self):
+        return type(self).__module__.partition(".")[0]
+
+    def _get_fmu_state(self):
+        return {"fmu": STATE_TAG, "model": self.modelName, "build": self._build(), "values": _plain(self._snapshot())}
+
+    def _set_fmu_state(self, state):
+        self._restore(self._checked_state(state))
         self.invalid = {}
+        self.discarded = False
+
+    def _fmu_state_to_bytes(self, state):
+        self._checked_state(state)
+        return json.dumps(state, separators=(",", ":")).encode("utf-8")
+
+    def _fmu_state_from_bytes(self, data):
+        try:
+            state = json.loads(bytes(data).decode("utf-8"))
+        except ValueError as error:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
+            raise CallError(f"the {len(data)} bytes are not a serialized FMU state of a seacosim FMU "
+                            f"({type(error).__name__}: {error})") from None
+        self._checked_state(state)
+        return state
+
+    def _checked_state(self, state):
+        """The values of `state` ready to restore; CallError naming what is wrong if it is not
+        a valid state of this FMU."""
+        if not isinstance(state, dict) or state.get("fmu") != STATE_TAG:
+            raise CallError(f"this is not an FMU state of a seacosim FMU; {self.modelName} cannot restore it")
+        if (state.get("model"), state.get("build")) != (self.modelName, self._build()):
+            raise CallError(f"the FMU state is one of {state.get('model')} (build {state.get('build')}), not of "
+                            f"this FMU, {self.modelName} (build {self._build()}): it is not restored")
+        values, names = state.get("values"), self._state_names() + ["time", "mode", "warned"]
+        if not isinstance(values, dict) or set(values) != set(names):
+            given = set(values) if isinstance(values, dict) else set()
+            raise CallError(f"the FMU state of {self.modelName} is incomplete or altered (missing: "
+                            f"{', '.join(sorted(set(names) - given)) or '-'}; unknown: "
+                            f"{', '.join(sorted(map(str, given - set(names)))) or '-'}): it is not restored")
+        values = {name: _unplain(values[name]) for name in names}
+        for port in self.ports:
+            reason = _bad_value(port, values[port.name])
+            if reason:
+                raise CallError(f"the FMU state holds {reason}: it is not restored")
+        for name in self.hidden_state:
+            if not _valid_hidden(values[name], getattr(self, name)):
+                raise CallError(f"the FMU state holds {name} = {str(values[name])[:80]}, not a valid value of it: "
+                                "it is not restored")
+        time, mode, warned = values["time"], values["mode"], values["warned"]
+        if isinstance(time, bool) or not isinstance(time, (int, float)) or not math.isfinite(time) \
+                or mode not in MODES or not isinstance(warned, list):
+            raise CallError(f"the FMU state holds time = {time!r}, mode = {mode!r}: not valid, it is not restored")
+        values["time"] = float(time)
+        return values

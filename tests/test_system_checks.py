@@ -37,11 +37,13 @@ from test_cosim import system_copy
      "component Power: SSD connector 'Energy': ThrusterPower.fmu has no such variable"),
     (lambda t: t.replace('stopTime="1600"', 'stopTime="INF"'), "DefaultExperiment stopTime = 'INF' is not finite"),
     (lambda t: t.replace('baseStepSize="0.1"', 'baseStepSize="nan"'), "baseStepSize = 'nan' is not finite"),
+    (lambda t: t.replace('baseStepSize="0.1"', 'baseStepSize="0.3"'), "step size 0.3 s does not divide the run"),
 ])
 def test_broken_system_is_refused_naming_the_item(tmp_path, fmu_dir, edit, message):
     folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, edit)
     with pytest.raises(SystemFileError) as error:
-        load_system(folder)
+        system = load_system(folder)
+        run(system)  # what the loader passes, the run refuses before any FMU is instantiated
     assert message in str(error.value)
     assert main(["validate", str(folder), "--fmus", str(fmu_dir)]) == 1  # validate refuses it alike
 

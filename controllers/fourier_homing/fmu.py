@@ -25,6 +25,12 @@ class FourierHoming(Fmi2Slave):
         Port("coefficients_file", PARAMETER, "", "coefficient table in Table B.8's format (CSV; empty: Table B.8)",
              "", text=True),
     ) + COEFFICIENT_PORTS
+    # the coefficients in use, picked at initialisation: a restored state brings its own
+    hidden_state = ("theta",)
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.theta = None
 
     def initialize(self):
         if self.coefficients == 1:
@@ -37,7 +43,7 @@ class FourierHoming(Fmi2Slave):
             self._refuse("lambda", str(error))
 
     def output(self, name):
-        if not hasattr(self, "theta"):  # before initialisation: the start value
+        if self.theta is None:  # before initialisation: the start value
             return 0.0
         a_port, a_starboard = fourier_law(
             self.x, self.y, self.psi, self.theta, self.x_r, self.y_r, self.a_min, self.a_max, self.failed_thruster

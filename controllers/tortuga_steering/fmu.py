@@ -23,23 +23,30 @@ class TortugaSteering(Fmi2Slave):
              min=0.0),
     )
     hidden_state = ("beta_used", "rho_used", "alpha")
+    sampled = True  # a configuration made by output() is kept at doStep only, whenever a host reads
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.beta_used, self.rho_used, self.alpha = None, None, [0.0] * 4
-
-    def initialize(self):
+        # at instantiation, not initialisation: a state restored into a fresh instance needs it too
         self.lut = load(self.resource(SHIPPED))
+        self._configured = (None, None)  # (inputs, alpha) of the last solve: a read, then doStep, solve once
 
     def output(self, name):
-        if not hasattr(self, "lut"):
-            return 0.0
         moved = self.beta_used is None or abs(wrap(self.beta_d - self.beta_used)) > self.hysteresis
         if moved or self.rho_min != self.rho_used:
             self.reconfigure()
         return float(self.alpha[int(name[-1]) - 1])
 
     def reconfigure(self):
+        key = (self.beta_d, self.rho_min, self.refine)
+        if self._configured[0] != key:
+            self._configured = (key, self.configuration())
+        self.alpha = list(self._configured[1])
+        self.beta_used, self.rho_used = self.beta_d, self.rho_min
+
+    def configuration(self):
+        """alpha for beta_d and rho_min: the LUT's, refined by COBYLA where `refine` is 1."""
         start = lookup(self.lut, self.beta_d, self.rho_min)
         alpha = start
         if self.refine:
@@ -51,5 +58,4 @@ class TortugaSteering(Fmi2Slave):
                          "the LUT value is kept", Fmi2Status.warning)
         elif not within_tolerances(start, self.beta_d, self.rho_min, TortugaParams())[1]:
             self.warn_once(("lut", round(self.beta_d, 3)), f"LUT start infeasible at beta_d = {self.beta_d:.4f} rad")
-        self.alpha = [float(a) for a in alpha]
-        self.beta_used, self.rho_used = self.beta_d, self.rho_min
+        return [float(a) for a in alpha]

@@ -27,16 +27,7 @@ class TortugaVelocity(Fmi2Slave):
         Port("psi_d", PARAMETER, "rad", "demanded heading"),
     ) + parameter_ports(VelocityGains)
 
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        self.time = 0.0
-
-    hidden_state = ("time",)
-
-    def advance(self, t, h):
-        self.time = t + h
-
-    def output(self, name):
+    def output(self, name):  # self.time: the communication point (CheckedSlave)
         beta = self.beta_d if self.time < self.step_time else self.beta_d_after
         if name == "beta_d_out":  # the steering works in the body frame
             return float(wrap(beta - self.psi))

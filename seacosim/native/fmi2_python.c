@@ -16,8 +16,13 @@
  * - the slave module is imported once per process (from resources/, which is then taken off
  *   sys.path again); later instances reuse it, so a host may free an instance, delete its
  *   folder and instantiate from a fresh one as often as it likes;
- * - a Python exception in any call is logged with its message and gives fmi2Error, and the
- *   instance stays usable; a NULL component gives fmi2Error;
+ * - a Python exception in any call is logged with its message and gives fmi2Error (never
+ *   fmi2Fatal), and the instance stays usable; the slave's checks of FMI's rules (fmi_slave.py:
+ *   unknown value references, setting an output, a fixed parameter after initialisation, doStep
+ *   out of mode or back in time) raise CallError, logged as the reason itself;
+ * - a NULL component, or a pointer that is not a live instance of this library (freed, say),
+ *   gives fmi2Error; so does an FMU state pointer that is not a live state made by a seacosim
+ *   FMU, and the slave refuses a state of another FMU or one whose values fail its checks;
  * - a host without Python (a C program) needs no LD_PRELOAD: libpython (recorded at build time
  *   in resources/loader.txt, or $SEACOSIM_LIBPYTHON) is loaded and initialised as the
  *   interpreter recorded there (or $SEACOSIM_PYTHON), so that its environment's packages
@@ -94,6 +99,7 @@ typedef long Py_ssize_t;
     X(PyObject*, PyFloat_FromDouble, (double))                                        \
     X(double, PyFloat_AsDouble, (PyObject*))                                          \
     X(PyObject*, PyBool_FromLong, (long))                                             \
+    X(int, PySequence_Check, (PyObject*))                                             \
     X(PyObject*, PyBytes_FromStringAndSize, (const char*, Py_ssize_t))                \
     X(int, PyBytes_AsStringAndSize, (PyObject*, char**, Py_ssize_t*))                 \
     X(PyObject*, PyErr_Occurred, (void))                                              \
@@ -108,7 +114,9 @@ static PyObject* py_None;
 static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
 
 /* ---- one FMU instance ---- */
+#define INSTANCE_MAGIC 0x5EAC1A57u /* set while the instance lives: a freed or foreign pointer is refused */
 typedef struct {
+    unsigned magic;
     PyObject* slave;    /* the Fmi2Slave instance */
     PyObject* cls;      /* its class, to build a fresh instance at fmi2Reset */
     PyObject* strings;  /* the values of the last fmi2GetString, kept alive until the next one */
@@ -116,9 +124,15 @@ typedef struct {
     char name[256];
     char resources[PATH_MAX];
     int visible;
-    double last_time;
-    int terminated;
 } Instance;
+
+/* An FMU state: the slave's state object (a Python dict naming its FMU) behind a tag, so that
+ * a pointer that is no state of these FMUs (freed, or another tool's) is refused, not used. */
+#define STATE_MAGIC 0x5EAC57A7u
+typedef struct {
+    unsigned magic;
+    PyObject* value;
+} State;
 
 static void vlog(const fmi2CallbackFunctions* f, const char* instance, fmi2Status status, const char* category,
                  const char* fmt, va_list args) {
@@ -252,7 +266,10 @@ static void log_exception(const fmi2CallbackFunctions* f, const char* instance, 
     PyObject* type_name = type ? py_PyObject_GetAttrString(type, "__name__") : NULL;
     const char* message = text ? py_PyUnicode_AsUTF8(text) : NULL;
     const char* kind = type_name ? py_PyUnicode_AsUTF8(type_name) : NULL;
-    log_error(f, instance, "%s failed: %s: %s", where, kind ? kind : "exception", message ? message : "");
+    if (kind && strcmp(kind, "CallError") == 0) /* fmi_slave.CallError: the reason, already a sentence */
+        log_error(f, instance, "%s: %s", where, message ? message : "");
+    else
+        log_error(f, instance, "%s failed: %s: %s", where, kind ? kind : "exception", message ? message : "");
     py_PyErr_Clear();
     PyObject* objects[] = {text, type_name, type, value, traceback};
     for (size_t i = 0; i < sizeof objects / sizeof *objects; ++i)
@@ -366,6 +383,7 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
     }
     Instance* inst = calloc(1, sizeof *inst);
     if (!inst) return NULL;
+    inst->magic = INSTANCE_MAGIC;
     if (functions) inst->functions = *functions;
     snprintf(inst->name, sizeof inst->name, "%s", instanceName ? instanceName : "");
     snprintf(inst->resources, sizeof inst->resources, "%s", resources);
@@ -394,7 +412,8 @@ EXPORT fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, 
 
 EXPORT void fmi2FreeInstance(fmi2Component c) {
     Instance* inst = c;
-    if (!inst) return;
+    if (!inst || inst->magic != INSTANCE_MAGIC) return;
+    inst->magic = 0;
     int gil = py_PyGILState_Ensure();
     flush_log(inst);
     PyObject* objects[] = {inst->slave, inst->cls, inst->strings};
@@ -418,9 +437,11 @@ static fmi2Status finish(Instance* inst, PyObject* result, const char* where) {
     return status;
 }
 
-#define GUARD(c)              \
-    Instance* inst = (c);     \
-    if (!inst) return fmi2Error; \
+static int live(fmi2Component c) { return c && ((Instance*)c)->magic == INSTANCE_MAGIC; }
+
+#define GUARD(c)                        \
+    Instance* inst = (c);               \
+    if (!live(inst)) return fmi2Error;  \
     int gil = py_PyGILState_Ensure();
 #define RETURN(status)               \
     do {                             \
@@ -431,7 +452,7 @@ static fmi2Status finish(Instance* inst, PyObject* result, const char* where) {
 
 EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
     (void)on, (void)n, (void)categories;
-    return c ? fmi2OK : fmi2Error; /* the slaves log what matters at every level */
+    return live(c) ? fmi2OK : fmi2Error; /* the slaves log what matters at every level */
 }
 
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
@@ -442,7 +463,6 @@ EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, f
     PyObject* result = py_PyObject_CallMethod(inst->slave, "setup_experiment", "(dOO)", start, py_stop, py_tol);
     py_Py_DecRef(py_stop);
     py_Py_DecRef(py_tol);
-    inst->last_time = start;
     RETURN(finish(inst, result, "fmi2SetupExperiment"));
 }
 
@@ -457,11 +477,7 @@ EXPORT fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 EXPORT fmi2Status fmi2ExitInitializationMode(fmi2Component c) {
     return no_argument(c, "exit_initialization_mode", "fmi2ExitInitializationMode");
 }
-EXPORT fmi2Status fmi2Terminate(fmi2Component c) {
-    fmi2Status status = no_argument(c, "terminate", "fmi2Terminate");
-    if (c && status == fmi2OK) ((Instance*)c)->terminated = 1;
-    return status;
-}
+EXPORT fmi2Status fmi2Terminate(fmi2Component c) { return no_argument(c, "terminate", "fmi2Terminate"); }
 
 EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     GUARD(c)
@@ -473,7 +489,6 @@ EXPORT fmi2Status fmi2Reset(fmi2Component c) {
     flush_log(inst);
     py_Py_DecRef(inst->slave);
     inst->slave = fresh;
-    inst->terminated = 0;
     RETURN(fmi2OK);
 }
 
@@ -485,8 +500,7 @@ EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolea
     int ok = py_PyObject_IsTrue(result) == 1;
     py_Py_DecRef(result);
     flush_log(inst);
-    if (ok) inst->last_time = t + h;
-    RETURN(ok ? fmi2OK : fmi2Discard); /* a refused step, as pythonfmu reports it */
+    RETURN(ok ? fmi2OK : fmi2Discard); /* a step undone or refused for a bad value, as pythonfmu reports it */
 }
 
 /* ---- values ---- */
@@ -500,20 +514,29 @@ static PyObject* references(const fmi2ValueReference vr[], size_t n) {
 enum kind { REAL, INTEGER, BOOLEAN, STRING };
 static const char* const GETTERS[] = {"get_real", "get_integer", "get_boolean", "get_string"};
 static const char* const SETTERS[] = {"set_real", "set_integer", "set_boolean", "set_string"};
+static const char* const GET_NAMES[] = {"fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString"};
+static const char* const SET_NAMES[] = {"fmi2SetReal", "fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"};
 
 static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], size_t n, enum kind kind, void* out) {
     GUARD(c)
-    if (n && (!vr || !out)) RETURN(fmi2Error);
+    if (n && (!vr || !out)) {
+        log_error(&inst->functions, inst->name, "%s: NULL value reference or value array for %zu values", GET_NAMES[kind], n);
+        RETURN(fmi2Error);
+    }
     PyObject* refs = references(vr, n);
     PyObject* values = refs ? py_PyObject_CallMethod(inst->slave, GETTERS[kind], "(O)", refs) : NULL;
     if (refs) py_Py_DecRef(refs);
-    if (!values) RETURN(finish(inst, NULL, GETTERS[kind]));
+    if (!values) RETURN(finish(inst, NULL, GET_NAMES[kind]));
     if (kind == STRING) { /* the strings stay valid until the next fmi2GetString */
         if (inst->strings) py_Py_DecRef(inst->strings);
         inst->strings = values;
         py_Py_IncRef(values);
     }
-    fmi2Status status = py_PySequence_Size(values) == (Py_ssize_t)n ? fmi2OK : fmi2Error;
+    fmi2Status status = py_PySequence_Check(values) && py_PySequence_Size(values) == (Py_ssize_t)n ? fmi2OK : fmi2Error;
+    if (status != fmi2OK) {
+        if (py_PyErr_Occurred()) py_PyErr_Clear();
+        log_error(&inst->functions, inst->name, "%s: the slave did not return %zu values", GET_NAMES[kind], n);
+    }
     for (size_t i = 0; status == fmi2OK && i < n; ++i) {
         PyObject* v = py_PySequence_GetItem(values, (Py_ssize_t)i);
         if (kind == REAL) ((fmi2Real*)out)[i] = py_PyFloat_AsDouble(v);
@@ -521,7 +544,7 @@ static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], siz
         else if (kind == BOOLEAN) ((fmi2Boolean*)out)[i] = py_PyObject_IsTrue(v) == 1;
         else ((fmi2String*)out)[i] = py_PyUnicode_AsUTF8(v); /* owned by inst->strings */
         if (v) py_Py_DecRef(v);
-        if (py_PyErr_Occurred()) status = finish(inst, NULL, GETTERS[kind]);
+        if (py_PyErr_Occurred()) status = finish(inst, NULL, GET_NAMES[kind]);
     }
     py_Py_DecRef(values);
     flush_log(inst);
@@ -530,7 +553,10 @@ static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], siz
 
 static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t n, enum kind kind, const void* in) {
     GUARD(c)
-    if (n && (!vr || !in)) RETURN(fmi2Error);
+    if (n && (!vr || !in)) {
+        log_error(&inst->functions, inst->name, "%s: NULL value reference or value array for %zu values", SET_NAMES[kind], n);
+        RETURN(fmi2Error);
+    }
     PyObject* refs = references(vr, n);
     PyObject* values = py_PyList_New((Py_ssize_t)n);
     for (size_t i = 0; values && i < n; ++i) {
@@ -543,7 +569,7 @@ static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], siz
     PyObject* result = refs && values ? py_PyObject_CallMethod(inst->slave, SETTERS[kind], "(OO)", refs, values) : NULL;
     if (refs) py_Py_DecRef(refs);
     if (values) py_Py_DecRef(values);
-    RETURN(finish(inst, result, SETTERS[kind]));
+    RETURN(finish(inst, result, SET_NAMES[kind]));
 }
 
 EXPORT fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]) {
@@ -571,91 +597,149 @@ EXPORT fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], 
     return set_values(c, vr, n, STRING, v);
 }
 
-/* ---- FMU state: the slave's state object, held as a Python reference ---- */
+/* ---- FMU state: the slave's state object, held as a Python reference in a tagged State ---- */
+
+/* The State behind a host's pointer, or NULL with the reason logged (GIL held or not needed). */
+static State* live_state(Instance* inst, fmi2FMUstate pointer, const char* where) {
+    State* state = pointer;
+    if (!state || state->magic != STATE_MAGIC || !state->value) {
+        log_error(&inst->functions, inst->name, "%s: %p is not a live FMU state of a seacosim FMU (NULL, freed, "
+                                                "or made by another FMU)", where, pointer);
+        return NULL;
+    }
+    return state;
+}
+
+/* Put `value` (a new reference) into *pointer: a new State, or the given one overwritten as
+ * FMI 2.0 asks; fmi2Error with the reason logged if *pointer is not one of ours. */
+static fmi2Status hand_out(Instance* inst, fmi2FMUstate* pointer, PyObject* value, const char* where) {
+    State* state = *pointer ? live_state(inst, *pointer, where) : calloc(1, sizeof(State));
+    if (!state) {
+        py_Py_DecRef(value);
+        return fmi2Error;
+    }
+    if (state->value) py_Py_DecRef(state->value);
+    state->magic = STATE_MAGIC;
+    state->value = value;
+    *pointer = state;
+    return fmi2OK;
+}
 
 EXPORT fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate* state) {
     GUARD(c)
-    if (!state) RETURN(fmi2Error);
+    if (!state) {
+        log_error(&inst->functions, inst->name, "fmi2GetFMUstate: NULL pointer for the state");
+        RETURN(fmi2Error);
+    }
     PyObject* result = py_PyObject_CallMethod(inst->slave, "_get_fmu_state", NULL);
     if (!result) RETURN(finish(inst, NULL, "fmi2GetFMUstate"));
-    if (*state) py_Py_DecRef(*state); /* FMI: a given state is overwritten */
-    *state = result;
     flush_log(inst);
-    RETURN(fmi2OK);
+    RETURN(hand_out(inst, state, result, "fmi2GetFMUstate"));
 }
 
-EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate state) {
+EXPORT fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate pointer) {
     GUARD(c)
+    State* state = live_state(inst, pointer, "fmi2SetFMUstate");
     if (!state) RETURN(fmi2Error);
-    RETURN(finish(inst, py_PyObject_CallMethod(inst->slave, "_set_fmu_state", "(O)", (PyObject*)state), "fmi2SetFMUstate"));
+    RETURN(finish(inst, py_PyObject_CallMethod(inst->slave, "_set_fmu_state", "(O)", state->value), "fmi2SetFMUstate"));
 }
 
-EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* state) {
+EXPORT fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate* pointer) {
     GUARD(c)
-    if (state && *state) {
-        py_Py_DecRef(*state);
-        *state = NULL;
-    }
+    if (!pointer || !*pointer) RETURN(fmi2OK); /* nothing to free */
+    State* state = live_state(inst, *pointer, "fmi2FreeFMUstate");
+    if (!state) RETURN(fmi2Error);
+    py_Py_DecRef(state->value);
+    state->magic = 0;
+    state->value = NULL;
+    free(state);
+    *pointer = NULL;
     RETURN(fmi2OK);
 }
 
-static PyObject* state_bytes(Instance* inst, fmi2FMUstate state) {
-    return state ? py_PyObject_CallMethod(inst->slave, "_fmu_state_to_bytes", "(O)", (PyObject*)state) : NULL;
+/* The serialized state (a new reference to bytes), or NULL with the reason logged. */
+static PyObject* state_bytes(Instance* inst, fmi2FMUstate pointer, const char* where) {
+    State* state = live_state(inst, pointer, where);
+    PyObject* bytes = state ? py_PyObject_CallMethod(inst->slave, "_fmu_state_to_bytes", "(O)", state->value) : NULL;
+    if (state && !bytes) finish(inst, NULL, where);
+    return bytes;
 }
 
 EXPORT fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate state, size_t* size) {
     GUARD(c)
-    PyObject* bytes = size ? state_bytes(inst, state) : NULL;
+    if (!size) {
+        log_error(&inst->functions, inst->name, "fmi2SerializedFMUstateSize: NULL pointer for the size");
+        RETURN(fmi2Error);
+    }
+    PyObject* bytes = state_bytes(inst, state, "fmi2SerializedFMUstateSize");
     char* data;
     Py_ssize_t n;
-    if (!bytes || py_PyBytes_AsStringAndSize(bytes, &data, &n) != 0) {
-        if (bytes) py_Py_DecRef(bytes);
+    if (!bytes) RETURN(fmi2Error);
+    if (py_PyBytes_AsStringAndSize(bytes, &data, &n) != 0) {
+        py_Py_DecRef(bytes);
         RETURN(finish(inst, NULL, "fmi2SerializedFMUstateSize"));
     }
     *size = (size_t)n;
     py_Py_DecRef(bytes);
+    flush_log(inst);
     RETURN(fmi2OK);
 }
 
 EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi2Byte out[], size_t size) {
     GUARD(c)
-    PyObject* bytes = out ? state_bytes(inst, state) : NULL;
+    if (!out) {
+        log_error(&inst->functions, inst->name, "fmi2SerializeFMUstate: NULL buffer");
+        RETURN(fmi2Error);
+    }
+    PyObject* bytes = state_bytes(inst, state, "fmi2SerializeFMUstate");
     char* data;
     Py_ssize_t n;
-    if (!bytes || py_PyBytes_AsStringAndSize(bytes, &data, &n) != 0 || (size_t)n > size) {
-        if (bytes) py_Py_DecRef(bytes);
-        if (!py_PyErr_Occurred()) {
-            log_error(&inst->functions, inst->name, "fmi2SerializeFMUstate: no state, or a buffer of %zu bytes too small", size);
-            RETURN(fmi2Error);
-        }
+    if (!bytes) RETURN(fmi2Error);
+    if (py_PyBytes_AsStringAndSize(bytes, &data, &n) != 0) {
+        py_Py_DecRef(bytes);
         RETURN(finish(inst, NULL, "fmi2SerializeFMUstate"));
+    }
+    if ((size_t)n > size) {
+        py_Py_DecRef(bytes);
+        log_error(&inst->functions, inst->name, "fmi2SerializeFMUstate: the state needs %zd bytes, the buffer has %zu "
+                                                "(fmi2SerializedFMUstateSize)", n, size);
+        RETURN(fmi2Error);
     }
     memcpy(out, data, (size_t)n);
     py_Py_DecRef(bytes);
+    flush_log(inst);
     RETURN(fmi2OK);
 }
 
 EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], size_t size, fmi2FMUstate* state) {
     GUARD(c)
-    if (!in || !state) RETURN(fmi2Error);
+    if (!in || !state) {
+        log_error(&inst->functions, inst->name, "fmi2DeSerializeFMUstate: NULL %s", in ? "pointer for the state" : "bytes");
+        RETURN(fmi2Error);
+    }
     PyObject* bytes = py_PyBytes_FromStringAndSize(in, (Py_ssize_t)size);
     PyObject* result = bytes ? py_PyObject_CallMethod(inst->slave, "_fmu_state_from_bytes", "(O)", bytes) : NULL;
     if (bytes) py_Py_DecRef(bytes);
     if (!result) RETURN(finish(inst, NULL, "fmi2DeSerializeFMUstate"));
-    if (*state) py_Py_DecRef(*state);
-    *state = result;
     flush_log(inst);
-    RETURN(fmi2OK);
+    RETURN(hand_out(inst, state, result, "fmi2DeSerializeFMUstate"));
 }
 
 /* ---- what these FMUs do not support (canInterpolateInputs, providesDirectionalDerivative,
  *      canRunAsynchronuously are false), and the status queries ---- */
 
 static fmi2Status unsupported(fmi2Component c, const char* what) {
-    if (!c) return fmi2Error;
+    if (!live(c)) return fmi2Error;
     Instance* inst = c;
     log_error(&inst->functions, inst->name, "%s is not supported by this FMU", what);
     return fmi2Error;
+}
+
+/* The result of a status method of the slave (a new reference), or NULL with the error logged. */
+static PyObject* slave_status(Instance* inst, const char* method, const char* where) {
+    PyObject* result = py_PyObject_CallMethod(inst->slave, method, NULL);
+    if (!result) finish(inst, NULL, where);
+    return result;
 }
 
 EXPORT fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
@@ -679,19 +763,29 @@ EXPORT fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Sta
     (void)k, (void)v;
     return unsupported(c, "fmi2GetStatus (steps are synchronous)");
 }
+/* the slave keeps the time and whether it can go on: a restored FMU state brings its own */
 EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real* v) {
-    if (!c || !v || k != fmi2LastSuccessfulTime) return unsupported(c, "this fmi2GetRealStatus kind");
-    *v = ((Instance*)c)->last_time;
-    return fmi2OK;
+    if (!live(c) || !v || k != fmi2LastSuccessfulTime) return unsupported(c, "this fmi2GetRealStatus kind");
+    GUARD(c)
+    PyObject* time = py_PyObject_GetAttrString(inst->slave, "time");
+    double t = time ? py_PyFloat_AsDouble(time) : 0.0;
+    if (time) py_Py_DecRef(time);
+    if (py_PyErr_Occurred()) RETURN(finish(inst, NULL, "fmi2GetRealStatus"));
+    *v = t;
+    RETURN(fmi2OK);
 }
 EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer* v) {
     (void)k, (void)v;
     return unsupported(c, "fmi2GetIntegerStatus");
 }
 EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean* v) {
-    if (!c || !v || k != fmi2Terminated) return unsupported(c, "this fmi2GetBooleanStatus kind");
-    *v = ((Instance*)c)->terminated;
-    return fmi2OK;
+    if (!live(c) || !v || k != fmi2Terminated) return unsupported(c, "this fmi2GetBooleanStatus kind");
+    GUARD(c)
+    PyObject* result = slave_status(inst, "_terminated_status", "fmi2GetBooleanStatus");
+    if (!result) RETURN(fmi2Error);
+    *v = py_PyObject_IsTrue(result) == 1;
+    py_Py_DecRef(result);
+    RETURN(fmi2OK);
 }
 EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String* v) {
     (void)k, (void)v;
