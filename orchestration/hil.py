@@ -37,6 +37,8 @@ def run_hil(system_path, remotes=(), factor=1.0, scenario=None, output=None, sto
     """Run a system paced at `factor` times real time; returns (columns, rows, report). A remote
     answer later than `deadline` s of wall time after its request is held (default: the
     scenario link's deadline, else one communication period, at least 5 ms)."""
+    if deadline is not None and not deadline > 0:  # NaN too
+        raise ValueError(f"--deadline must be > 0 s, got {deadline}")
     remotes = parse_remotes(remotes)
     with open_system(resolve_system(system_path), fmu_dir) as system:
         for name in remotes:

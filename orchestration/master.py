@@ -315,7 +315,11 @@ class ResultFile:
     Ctrl-C or SIGTERM), so the file always ends on a complete row."""
 
     def __init__(self, path):
-        self.file = open(path, "wb", buffering=0)
+        self.path = path
+        try:
+            self.file = open(path, "wb", buffering=0)
+        except OSError as error:
+            raise OSError(f"result file {path}: {error.strerror or error}") from None
         self.pending = io.StringIO(newline="")
         self.last = time.monotonic()
 
@@ -326,7 +330,10 @@ class ResultFile:
     def flush(self):
         text = self.pending.getvalue()
         if text:
-            self.file.write(text.encode())
+            try:
+                self.file.write(text.encode())
+            except OSError as error:  # a full disk, a device that refuses writes
+                raise OSError(f"result file {self.path}: {error.strerror or error}") from None
             self.pending.seek(0)
             self.pending.truncate()
         self.last = time.monotonic()

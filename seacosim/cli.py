@@ -23,6 +23,8 @@ def setup_from_args(args):
     """HomingSetup from --dt/--tf/... ; ValueError naming the bad option."""
     if not args.dt > 0:
         raise ValueError(f"dT (--dt) must be > 0, got {args.dt}")
+    if not math.isfinite(args.tf):
+        raise ValueError(f"T_f (--tf) must be finite, got {args.tf}")
     if not 1 <= args.substeps <= MAX_SUBSTEPS:
         raise ValueError(f"--substeps must lie in [1, {MAX_SUBSTEPS}], got {args.substeps}")
     n_steps = round(args.tf / args.dt)
@@ -94,6 +96,7 @@ def cmd_lut(args):
 
     if not 0 < args.step_deg <= 10:
         raise ValueError(f"--step-deg must lie in (0, 10], got {args.step_deg}")
+    Path(args.output).parent.mkdir(parents=True, exist_ok=True)  # a folder that cannot be made fails now, not after
     from .controllers.tortuga_steering.lut_search import generate  # compiles with numba
 
     table = generate(args.step_deg, TortugaParams())
@@ -448,6 +451,21 @@ def build_parser():
     return parser
 
 
+def _interrupted(args, interrupt):
+    terminated = isinstance(interrupt, interrupts.Terminated)
+    print(f"seacosim {args.command}: {'terminated (SIGTERM)' if terminated else 'interrupted'}; "
+          "the results written so far are kept", file=sys.stderr)
+    return 143 if terminated else 130
+
+
+def _interrupt_behind(error):
+    while error is not None:
+        if isinstance(error, KeyboardInterrupt):
+            return error
+        error = error.__cause__ or error.__context__
+    return None
+
+
 def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
@@ -457,11 +475,11 @@ def main(argv=None):
         print(f"seacosim {args.command}: error: {error}", file=sys.stderr)
         return 2
     except KeyboardInterrupt as interrupt:  # result files are closed on the way out, ending on whole rows
-        terminated = isinstance(interrupt, interrupts.Terminated)
-        print(f"seacosim {args.command}: {'terminated (SIGTERM)' if terminated else 'interrupted'}; "
-              "the results written so far are kept", file=sys.stderr)
-        return 143 if terminated else 130
+        return _interrupted(args, interrupt)
     except Exception as error:  # unforeseen: still one line; SEACOSIM_DEBUG=1 shows the traceback
+        interrupt = _interrupt_behind(error)
+        if interrupt is not None:  # raised inside compiled code, which wraps it (numba: SystemError)
+            return _interrupted(args, interrupt)
         if os.environ.get("SEACOSIM_DEBUG"):
             raise
         print(f"seacosim {args.command}: error: {type(error).__name__}: {error} "

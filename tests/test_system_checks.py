@@ -201,3 +201,32 @@ def test_a_long_run_does_not_grow_in_memory(tmp_path, fmu_dir):
         tracemalloc.stop()
         assert rows.shape == (round(stop_time / 0.1) + 1, len(columns))
     assert peaks[2] - peaks[1] < 500_000, peaks
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "--law", "switching", "--tf", "inf"], "T_f (--tf) must be finite"),
+    (["hil", "medusa_fourier", "--deadline", "-1"], "--deadline must be > 0 s"),
+    (["run", "medusa_fourier", "--stop-time", "1", "--output", "/proc/version"], "result file /proc/version"),
+])
+def test_bad_options_end_in_one_line(argv, message, fmu_dir, capsys):
+    assert main([*argv, *(["--fmus", str(fmu_dir)] if argv[0] != "simulate" else [])]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_an_interrupt_inside_compiled_code_is_an_interrupt(monkeypatch, capsys):
+    """numba wraps an exception raised in a callback as SystemError; the cause is still Ctrl-C."""
+    from seacosim import cli
+
+    def compiled(args):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as interrupt:
+            raise SystemError("returned a result with an exception set") from interrupt
+
+    monkeypatch.setattr(cli, "cmd_demo", compiled)
+    parser = cli.build_parser()
+    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    parser._subparsers._group_actions[0].choices["demo"].set_defaults(func=compiled)
+    assert main(["demo"]) == 130
+    assert "interrupted" in capsys.readouterr().err
