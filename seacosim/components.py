@@ -22,5 +22,6 @@ COMPONENTS = {
     "TortugaSteering": FmuComponent("controllers.tortuga_steering.fmu", data=("tortuga_lut.npz",),
                                     requires=("numpy", "nlopt")),
     "TortugaVelocity": FmuComponent("controllers.tortuga_velocity.fmu"),
-    "MpcHoming": FmuComponent("controllers.mpc_homing.fmu", requires=("numpy", "scipy"), optional=("numba",)),
+    "MpcHoming": FmuComponent("controllers.mpc_homing.fmu", data=("prediction_kernel.py",), requires=("numpy", "scipy"),
+                              optional=("numba",)),
 }

@@ -13,6 +13,8 @@ instead of calling the scalar libm once per lane.
 """
 
 import ctypes
+import hashlib
+import importlib.util
 import os
 import sys
 from pathlib import Path
@@ -44,6 +46,11 @@ def jitable(fn):
     return fn
 
 
+def cache_dir():
+    """Where numba's cache and the generated kernel modules live (never inside the package)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "seacosim" / "numba"
+
+
 def numba_enabled():
     """Import numba (SVML first) and register every marked function; returns the numba module.
     Raises ImportError when numba is not installed."""
@@ -51,8 +58,7 @@ def numba_enabled():
         if "numba" not in sys.modules:
             _load_svml()
             # numba caches beside the source by default: inside an installed package; keep it out
-            cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "seacosim" / "numba"
-            os.environ.setdefault("NUMBA_CACHE_DIR", str(cache))
+            os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
         from numba.extending import register_jitable
 
         _REGISTER.append(register_jitable)
@@ -63,4 +69,40 @@ def numba_enabled():
     return numba
 
 
-__all__ = ["jitable", "numba_enabled"]
+def cached_kernel_module(template, tag, namespace, sources):
+    """Import a copy of the module file `template` whose njit(cache=True) functions see
+    `namespace` as globals, so that numba's on-disk cache hits in every later process.
+
+    Why a copy: numba cannot cache a closure (its cache key pickles the closed-over
+    dispatchers, which differ in every process), and the kernels are built per law and per
+    number of sub-steps. A module-level function of a file can be cached; each (tag) gets its
+    own file in `cache_dir()`, named by a hash of the template, of `sources` (the files of the
+    model functions it inlines: numba watches only the cached function's own file) and of the
+    numba and Python versions, so a changed model compiles afresh and never reads a stale entry.
+    """
+    import numba
+
+    digest = hashlib.sha256()
+    for path in (template, *sources):
+        digest.update(Path(path).read_bytes())
+    digest.update(f"{tag} {numba.__version__} {sys.version}".encode())
+    name = f"seacosim_kernel_{tag}_{digest.hexdigest()[:16]}"
+    path = cache_dir() / f"{name}.py"
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        staged = path.with_suffix(f".{os.getpid()}.tmp")
+        staged.write_bytes(Path(template).read_bytes())
+        os.replace(staged, path)  # whole, even with two processes racing
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    module.__dict__.update(namespace)
+    # numba names a function's module through sys.modules (else '<dynamic>', never cached) and
+    # imports it by that name when it reads the cache back
+    sys.modules[name] = module
+    spec.loader.exec_module(module)
+    return module
+
+
+__all__ = ["cache_dir", "cached_kernel_module", "jitable", "numba_enabled"]

@@ -6,6 +6,8 @@ again. The prediction is the project's own plant and power model (`fmus/medusa_p
 scipy's L-BFGS-B with box bounds, its gradient by central differences computed in parallel.
 """
 
+import sys
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -14,7 +16,7 @@ from scipy.optimize import minimize
 from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
 from ...fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
-from ...jit import numba_enabled
+from ...jit import cached_kernel_module, jitable, numba_enabled
 
 
 class MpcSettings(NamedTuple):
@@ -28,6 +30,7 @@ class MpcSettings(NamedTuple):
     failed_thruster: int = FAILED_STARBOARD
 
 
+@jitable
 def _window_cost(state, commands, settings, plant, power):
     """(1 - lambda) ISE + lambda E of the working thruster driven by `commands` over the window.
 
@@ -64,25 +67,17 @@ def _numpy_gradient(state, commands, settings, plant, power, h):
 
 
 def _compiled():
-    """(cost, gradient): compiled by numba where it is installed (0.25 s a plan), else numpy."""
+    """(cost, gradient): compiled by numba where it is installed (0.25 s a plan), cached on disk
+    (`prediction_kernel.py`), else numpy."""
     try:
         numba = numba_enabled()
     except ImportError:  # an FMU host without numba
         return _window_cost, _numpy_gradient
-    cost = numba.njit(cache=False, error_model="numpy")(_window_cost)
-
-    @numba.njit(parallel=True, cache=False, error_model="numpy")
-    def gradient(state, commands, settings, plant, power, h):
-        grad = np.empty(commands.shape[0])
-        for k in numba.prange(commands.shape[0]):
-            up = commands.copy()
-            down = commands.copy()
-            up[k] += h
-            down[k] -= h
-            grad[k] = (cost(state, up, settings, plant, power) - cost(state, down, settings, plant, power)) / (2 * h)
-        return grad
-
-    return cost, gradient
+    # the files whose functions the prediction inlines: a change to any is a new cache entry
+    sources = sorted({Path(sys.modules[fn.__module__].__file__) for fn in (_window_cost, step, vehicle_power, saturate)})
+    kernel = cached_kernel_module(Path(__file__).with_name("prediction_kernel.py"), "mpc",
+                                  {"numba": numba, "np": np, "window_cost": _window_cost}, sources)
+    return kernel.cost, kernel.gradient
 
 
 _COST, _GRADIENT = _compiled()

@@ -11,26 +11,30 @@ waits on latency. Stepping BLOCK trajectories side by side within each time step
 core independent work to overlap; the threads (prange) take whole blocks.
 """
 
+import sys
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
-from ...fmus.medusa_plant.model import MedusaParams
-from ...fmus.thruster_power.model import PowerParams, blade_angle_terms
-from ...jit import numba_enabled
+from ...conventions import saturate
+from ...fmus.medusa_plant.model import MedusaParams, step
+from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
+from ...jit import cached_kernel_module, numba_enabled
 from .closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
 from .laws import LAWS, homing_law
 
 numba = numba_enabled()
 
 BLOCK = 64
+KERNEL_TEMPLATE = Path(__file__).with_name("batch_kernel.py")
 
 
 def _row_getter(first, n):
     """njit'd (w, j) -> (w[first * BLOCK + j], ..., w[(first + n - 1) * BLOCK + j]): n rows of
     lane j as a fixed-length tuple, without creating an array view."""
     items = ", ".join(f"w[{first + k} * BLOCK + j]" for k in range(n))
-    namespace = {"BLOCK": BLOCK}
+    namespace = {"BLOCK": BLOCK, "__name__": __name__}  # an importable module, for numba's cache
     exec(f"def rows(w, j):\n    return ({items},)", namespace)
     return numba.njit(inline="always")(namespace["rows"])
 
@@ -41,7 +45,8 @@ STATE, OLD, COSTS, COMMANDS, COEFFS = 0, 6, 12, 16, 18
 
 @lru_cache(maxsize=None)
 def compiled_kernel(law_name, substeps):
-    """The numba kernel for one law and one number of plant sub-steps, compiled on first use.
+    """The numba kernel for one law and one number of plant sub-steps (`batch_kernel.py`),
+    compiled on first use and cached on disk, so that later processes load it in about a second.
 
     substeps is a compile-time constant so that the loops over a block have no loop of unknown
     length inside and LLVM can vectorise them across trajectories.
@@ -49,58 +54,17 @@ def compiled_kernel(law_name, substeps):
     law, n_coeffs = LAWS[law_name]
     jit = numba.njit(error_model="numpy", inline="always")
     control, account, advance = make_loop_stages(law, jit)
-    coeffs_of = _row_getter(COEFFS, n_coeffs)
-    state_of = _row_getter(STATE, 6)
-    old_state_of = _row_getter(OLD, 6)
-    costs_of = _row_getter(COSTS, 4)
-
-    @numba.njit(error_model="numpy", fastmath={"arcp", "contract"})
-    def run_block(ic, coeffs, setup, plant, power, out):
-        """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
-        setup = HomingSetup(*(setup[:4] + (substeps,) + setup[5:]))
-        angles = blade_angle_terms(power)
-        # One work array of constant shape (rows STATE.. above). Constant strides let LLVM prove
-        # that the lanes j do not overlap, so it vectorises each j loop across trajectories.
-        # Two loops per step instead of one: control + advance share sin/cos(psi), and each
-        # body is short enough for the core to overlap the latency of several lanes.
-        w = np.empty((COEFFS + n_coeffs) * BLOCK)
-        w[: 6 * BLOCK] = ic.ravel()
-        w[COSTS * BLOCK : (COSTS + 2) * BLOCK] = 0.0
-        w[(COSTS + 2) * BLOCK : (COSTS + 4) * BLOCK] = -1.0
-        w[COEFFS * BLOCK :] = coeffs.ravel()
-        for i in range(setup.n_steps + 1):
-            for j in range(BLOCK):
-                s = state_of(w, j)
-                a_port, a_stbd = control(s, coeffs_of(w, j), setup, plant)
-                new = advance(i, s, a_port, a_stbd, setup, plant)
-                for k in range(6):
-                    w[(OLD + k) * BLOCK + j] = s[k]
-                    w[(STATE + k) * BLOCK + j] = new[k]
-                w[COMMANDS * BLOCK + j] = a_port
-                w[(COMMANDS + 1) * BLOCK + j] = a_stbd
-            for j in range(BLOCK):
-                c, _ = account(
-                    i,
-                    old_state_of(w, j),
-                    costs_of(w, j),
-                    w[COMMANDS * BLOCK + j],
-                    w[(COMMANDS + 1) * BLOCK + j],
-                    setup,
-                    plant,
-                    power,
-                    angles,
-                )
-                for k in range(4):
-                    w[(COSTS + k) * BLOCK + j] = c[k]
-        out[:3] = w[COSTS * BLOCK : (COSTS + 3) * BLOCK].reshape(3, BLOCK)
-        out[3] = w[(COSTS + 3) * BLOCK : (COSTS + 4) * BLOCK] + 1.0
-
-    @numba.njit(parallel=True)
-    def kernel(ic, coeffs, setup, plant, power, out):
-        for b in numba.prange(ic.shape[0]):
-            run_block(ic[b], coeffs[b], setup, plant, power, out[b])
-
-    return kernel
+    namespace = dict(
+        numba=numba, np=np, HomingSetup=HomingSetup, blade_angle_terms=blade_angle_terms, BLOCK=BLOCK,
+        STATE=STATE, OLD=OLD, COSTS=COSTS, COMMANDS=COMMANDS, COEFFS=COEFFS,
+        control=control, account=account, advance=advance, n_coeffs=n_coeffs, substeps=substeps,
+        coeffs_of=_row_getter(COEFFS, n_coeffs), state_of=_row_getter(STATE, 6),
+        old_state_of=_row_getter(OLD, 6), costs_of=_row_getter(COSTS, 4),
+    )
+    # the files whose functions the kernel inlines: a change to any of them is a new cache entry
+    sources = {Path(sys.modules[fn.__module__].__file__) for fn in (law, make_loop_stages, step, vehicle_power,
+                                                                  saturate, _row_getter)}
+    return cached_kernel_module(KERNEL_TEMPLATE, f"batch_{law_name}_{substeps}", namespace, sorted(sources)).kernel
 
 
 def simulate_batch(law, ic, coeffs, setup=HomingSetup(), plant=MedusaParams(), power=PowerParams()):

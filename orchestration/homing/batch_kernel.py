@@ -1,0 +1,62 @@
+"""The batch engine's kernel, as a module file that is never imported under this name.
+
+`batch.compiled_kernel` copies this file into the numba cache folder once per (law, number of
+sub-steps) and imports the copy with the law's stages bound as its globals (`jit.cached_kernel_
+module`): numba caches module-level functions of a file, not closures, so the copy's compiled
+code is read back from disk by every later process instead of being compiled again.
+
+Globals bound by `batch.compiled_kernel`: numba, np, HomingSetup, blade_angle_terms, BLOCK,
+the work-array rows STATE, OLD, COSTS, COMMANDS, COEFFS, the stages control, account, advance
+(`closed_loop.make_loop_stages`), the row getters coeffs_of, state_of, old_state_of, costs_of,
+n_coeffs and substeps (a compile-time constant, so that LLVM can vectorise the loops over a
+block: they hold no loop of unknown length).
+"""
+# ruff: noqa: F821  (the globals above are bound before this file runs)
+
+
+@numba.njit(error_model="numpy", fastmath={"arcp", "contract"}, cache=True)
+def run_block(ic, coeffs, setup, plant, power, out):
+    """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
+    setup = HomingSetup(*(setup[:4] + (substeps,) + setup[5:]))
+    angles = blade_angle_terms(power)
+    # One work array of constant shape (rows STATE.. above). Constant strides let LLVM prove
+    # that the lanes j do not overlap, so it vectorises each j loop across trajectories.
+    # Two loops per step instead of one: control + advance share sin/cos(psi), and each
+    # body is short enough for the core to overlap the latency of several lanes.
+    w = np.empty((COEFFS + n_coeffs) * BLOCK)
+    w[: 6 * BLOCK] = ic.ravel()
+    w[COSTS * BLOCK : (COSTS + 2) * BLOCK] = 0.0
+    w[(COSTS + 2) * BLOCK : (COSTS + 4) * BLOCK] = -1.0
+    w[COEFFS * BLOCK :] = coeffs.ravel()
+    for i in range(setup.n_steps + 1):
+        for j in range(BLOCK):
+            s = state_of(w, j)
+            a_port, a_stbd = control(s, coeffs_of(w, j), setup, plant)
+            new = advance(i, s, a_port, a_stbd, setup, plant)
+            for k in range(6):
+                w[(OLD + k) * BLOCK + j] = s[k]
+                w[(STATE + k) * BLOCK + j] = new[k]
+            w[COMMANDS * BLOCK + j] = a_port
+            w[(COMMANDS + 1) * BLOCK + j] = a_stbd
+        for j in range(BLOCK):
+            c, _ = account(
+                i,
+                old_state_of(w, j),
+                costs_of(w, j),
+                w[COMMANDS * BLOCK + j],
+                w[(COMMANDS + 1) * BLOCK + j],
+                setup,
+                plant,
+                power,
+                angles,
+            )
+            for k in range(4):
+                w[(COSTS + k) * BLOCK + j] = c[k]
+    out[:3] = w[COSTS * BLOCK : (COSTS + 3) * BLOCK].reshape(3, BLOCK)
+    out[3] = w[(COSTS + 3) * BLOCK : (COSTS + 4) * BLOCK] + 1.0
+
+
+@numba.njit(parallel=True, cache=True)
+def kernel(ic, coeffs, setup, plant, power, out):
+    for b in numba.prange(ic.shape[0]):
+        run_block(ic[b], coeffs[b], setup, plant, power, out[b])
