@@ -17,7 +17,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
 
-from seacosim.controllers.tortuga_steering import lut, lut_search  # noqa: E402
+from seacosim.controllers.tortuga_steering import lut, lut_search, online  # noqa: E402
 from seacosim.controllers.tortuga_steering.online import solve  # noqa: E402
 from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible  # noqa: E402
 
@@ -43,12 +43,20 @@ def numpy_seconds(beta, slices=3):
 
 
 def solver_stats(algorithm, problems, table, **options):
-    times, ok = [], 0
+    times, ok, objectives = [], 0, []
     for beta, rho in problems:
         result = solve(beta, rho, lut.lookup(table, beta, rho), P, algorithm, **options)
         times.append(result.seconds)
         ok += result.feasible
-    return 1e3 * float(np.median(times)), ok / len(problems)
+        objectives.append(result.V_g)
+    return 1e3 * float(np.median(times)), ok / len(problems), np.array(objectives)
+
+
+def numpy_path():
+    """The online solver without its compiled problem: what a host without numba runs."""
+    compiled = online._compiled
+    online._compiled = lambda: None
+    return compiled
 
 
 def main():
@@ -61,10 +69,20 @@ def main():
     print(f"LUT, beta_d = 30 deg, 121^4 configurations: numba brute force {fast:.2f} s; plain numpy "
           f"(model.feasible, 3 of 121 alpha_1 slices, scaled) {slow:.1f} s; ratio {slow / fast:.0f}x "
           f"(paper: 20 min in C++)")
-    for algorithm, options, subset in (("cobyla", {}, problems), ("slsqp", {}, problems),
-                                       ("isres", {"maxtime": 3.0, "maxeval": 10**7}, problems[:10])):
-        ms, fraction = solver_stats(algorithm, subset, table, **options)
-        print(f"  {algorithm:6s} on {len(subset):3d} problems: median {ms:8.2f} ms per solve, feasible {fraction:.0%}")
+    runs = (("cobyla", {}, problems), ("slsqp", {}, problems), ("isres", {"maxtime": 3.0, "maxeval": 10**7}, problems[:10]))
+    compiled = {name: solver_stats(name, subset, table, **options) for name, options, subset in runs}
+    restore = numpy_path()
+    plain = {name: solver_stats(name, subset, table, **options) for name, options, subset in runs[:2]}
+    online._compiled = restore
+    for name, _, subset in runs:
+        ms, fraction, objectives = compiled[name]
+        line = f"  {name:6s} on {len(subset):3d} problems: median {ms:8.2f} ms per solve, feasible {fraction:.0%}"
+        if name in plain:
+            ms_numpy, _, numpy_objectives = plain[name]
+            differ = np.abs(objectives - numpy_objectives) > 1e-9
+            line += (f"; numpy problem {ms_numpy:.2f} ms ({ms_numpy / ms:.1f}x slower); objective equal to 1e-9 in "
+                     f"{np.sum(~differ)} of {len(subset)}, compiled higher in {np.sum(objectives > numpy_objectives + 1e-9)}")
+        print(line)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ COMPONENTS = {
     "FourierHoming": FmuComponent("controllers.fourier_homing.fmu", data=("table_b8.csv",)),
     "TortugaPlant": FmuComponent("fmus.tortuga_plant.fmu"),
     "TortugaAllocation": FmuComponent("fmus.tortuga_allocation.fmu"),
-    "TortugaSteering": FmuComponent("controllers.tortuga_steering.fmu", data=("tortuga_lut.npz",),
+    "TortugaSteering": FmuComponent("controllers.tortuga_steering.fmu", data=("tortuga_lut.npz", "online_kernel.py"),
                                     requires=("numpy", "nlopt")),
     "TortugaVelocity": FmuComponent("controllers.tortuga_velocity.fmu"),
     "MpcHoming": FmuComponent("controllers.mpc_homing.fmu", data=("prediction_kernel.py",), requires=("numpy", "scipy"),

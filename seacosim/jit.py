@@ -77,15 +77,18 @@ def cached_kernel_module(template, tag, namespace, sources):
     dispatchers, which differ in every process), and the kernels are built per law and per
     number of sub-steps. A module-level function of a file can be cached; each (tag) gets its
     own file in `cache_dir()`, named by a hash of the template, of `sources` (the files of the
-    model functions it inlines: numba watches only the cached function's own file) and of the
-    numba and Python versions, so a changed model compiles afresh and never reads a stale entry.
+    model functions it inlines: numba watches only the cached function's own file), of the
+    package's name and of the numba and Python versions, so a changed model compiles afresh and
+    never reads a stale entry.
     """
     import numba
 
     digest = hashlib.sha256()
     for path in (template, *sources):
         digest.update(Path(path).read_bytes())
-    digest.update(f"{tag} {numba.__version__} {sys.version}".encode())
+    # the package too: an FMU bundles the models under a package name of its own, and numba's
+    # cache index names the argument types (NamedTuple classes) by their module
+    digest.update(f"{tag} {__name__.partition('.')[0]} {numba.__version__} {sys.version}".encode())
     name = f"seacosim_kernel_{tag}_{digest.hexdigest()[:16]}"
     path = cache_dir() / f"{name}.py"
     if not path.is_file():

@@ -151,3 +151,29 @@ def test_isres_takes_a_lut_start_from_outside_its_box():
     assert np.any(np.abs(wrap(start - beta)) > np.deg2rad(60.0))
     result = solve(beta, 1.0, start, p, "isres", maxtime=0.2)
     assert result.alpha.shape == (4,)
+
+
+# eq. 9 with '-' (2) has an absolute value that changes sign near these optima: an ulp there
+# sends COBYLA along another path, which ends 2e-7 away
+@pytest.mark.parametrize("reading, objective_tol", [(0.0, 1e-9), (1.0, 1e-9), (2.0, 1e-6)])
+def test_compiled_problem_equals_the_numpy_model(reading, objective_tol, monkeypatch):
+    """The online solver's compiled evaluation (numba) is the model's: the same V_g and
+    constraints to 1e-12 on random configurations, and COBYLA ends at the same objective (1e-9
+    for the shipped reading)."""
+    from seacosim.controllers.tortuga_steering import online
+
+    p = TortugaParams(rho_reading=reading)
+    rng = np.random.default_rng(int(reading))
+    compiled = [online.evaluate(a, b, r, p) for a, b, r in
+                zip(rng.uniform(-np.pi, np.pi, (50, 4)), rng.uniform(0, np.pi / 2, 50), rng.uniform(0.2, 1.0, 50))]
+    problems = [(np.deg2rad(b), r, lut.lookup(lut.load(), np.deg2rad(b), r)) for b, r in ((5, 1.0), (37, 0.6), (62, 0.3))]
+    solved = [solve(b, r, start, p) for b, r, start in problems]
+    monkeypatch.setattr(online, "_compiled", lambda: None)  # the numpy path
+    rng = np.random.default_rng(int(reading))
+    plain = [online.evaluate(a, b, r, p) for a, b, r in
+             zip(rng.uniform(-np.pi, np.pi, (50, 4)), rng.uniform(0, np.pi / 2, 50), rng.uniform(0.2, 1.0, 50))]
+    for (v1, c1), (v2, c2) in zip(compiled, plain):
+        assert v1 == pytest.approx(v2, abs=1e-12) and c1 == pytest.approx(c2, abs=1e-12)
+    for (b, r, start), fast in zip(problems, solved):
+        slow = solve(b, r, start, p)
+        assert fast.V_g == pytest.approx(slow.V_g, abs=objective_tol) and fast.feasible == slow.feasible

@@ -4,9 +4,17 @@ from the LUT, and for comparison NLopt's SLSQP with analytic gradients and ISRES
 Every solver's answer is checked with the model (`within_tolerances`); `solve` never returns a worse
 feasible V_g than its start: if the solver ends infeasible or lower, the start is returned and
 the result says so.
+
+Where numba is installed, the problem is evaluated by compiled code (`online_kernel.py`: about
+1 us instead of 50 us of numpy on four angles), built from the model's own functions, and
+SLSQP's gradients are central differences of it; without numba, numpy and the model's
+analytic gradients.
 """
 
+import sys
 import time
+from functools import lru_cache
+from pathlib import Path
 from typing import NamedTuple
 
 import nlopt
@@ -15,14 +23,19 @@ import numpy as np
 from ...fmus.tortuga_allocation.model import (
     TortugaParams,
     attenuations,
+    attenuations_of,
     direction_error,
+    hull_angles,
     manoeuvrability,
+    positions,
     problem_gradients,
-    torque,
+    tandem_angles,
+    torque_at,
     velocity_gain,
     velocity_gains,
     wrap,
 )
+from ...jit import cached_kernel_module, jitable, numba_enabled
 
 ALGORITHMS = {"cobyla": nlopt.LN_COBYLA, "slsqp": nlopt.LD_SLSQP, "isres": nlopt.GN_ISRES}
 SEARCH_HALF_WIDTH = np.deg2rad(60.0)  # as the LUT: alpha_i within beta_d +- 60 deg
@@ -40,16 +53,52 @@ class Solution(NamedTuple):
     seconds: float
 
 
-def evaluate(alpha, beta, rho_min, p):
-    """(V_g, c) of problem (11): the objective and the constraints as c(alpha) <= 0, each bound of
-    direction (eq. 7) and torque (eq. 8) apart so that every c_k is smooth, and rho (eq. 10)."""
-    at = attenuations(alpha, p)
+@jitable
+def problem(alpha, at, beta, rho_min, p, x, y):
+    """(V_g, c) of problem (11) for alpha and its attenuations at: the objective and the
+    constraints as c(alpha) <= 0, each bound of direction (eq. 7) and torque (eq. 8) apart so that
+    every c_k is smooth, and rho (eq. 10). x, y: the thruster positions."""
     G_x, G_y = velocity_gains(alpha, at, p)
     err = direction_error(G_x, G_y, beta)
-    gamma = torque(alpha, at, p)
-    c = np.array([err - p.direction_tol, -err - p.direction_tol, gamma - p.gamma_d, -gamma - p.gamma_d,
-                  rho_min - manoeuvrability(alpha, at, beta, p)])
-    return float(velocity_gain(G_x, G_y, beta)), c
+    gamma = torque_at(alpha, at, x, y, p)
+    c = np.empty(5)
+    c[0] = err - p.direction_tol
+    c[1] = -err - p.direction_tol
+    c[2] = gamma - p.gamma_d
+    c[3] = -gamma - p.gamma_d
+    c[4] = rho_min - manoeuvrability(alpha, at, beta, p)
+    return velocity_gain(G_x, G_y, beta), c
+
+
+@lru_cache(maxsize=64)
+def geometry(p):
+    """(x, y, theta, phi): positions, tandem and hull directions of data p."""
+    return (*positions(p), tandem_angles(p), hull_angles(p))
+
+
+@lru_cache(maxsize=1)
+def _compiled():
+    """The compiled `online_kernel` module, or None without numba."""
+    try:
+        numba = numba_enabled()
+    except ImportError:  # an FMU host without numba: numpy
+        return None
+    sources = sorted({Path(sys.modules[fn.__module__].__file__) for fn in (problem, wrap)})
+    return cached_kernel_module(Path(__file__).with_name("online_kernel.py"), "online",
+                                {"numba": numba, "np": np, "problem": problem, "attenuations_of": attenuations_of},
+                                sources)
+
+
+def evaluate(alpha, beta, rho_min, p):
+    """(V_g, c) of problem (11) at alpha (`problem`)."""
+    alpha = np.asarray(alpha, dtype=float)
+    kernel = _compiled()
+    if kernel is not None:
+        v_g, c = kernel.evaluate(alpha, float(beta), float(rho_min), p, *geometry(p))
+        return float(v_g), c
+    x, y, _, _ = geometry(p)
+    v_g, c = problem(alpha, attenuations(alpha, p), beta, rho_min, p, x, y)
+    return float(v_g), c
 
 
 def within_tolerances(alpha, beta, rho_min, p):
@@ -58,8 +107,16 @@ def within_tolerances(alpha, beta, rho_min, p):
     return v_g, bool(np.all(c <= TOLERANCES))
 
 
-def gradients(alpha, beta, p):
-    """Analytic gradients of -V_g and of each row of `evaluate`'s c, from the model."""
+GRADIENT_STEP = 1e-7  # rad, central differences of the compiled problem
+
+
+def gradients(alpha, beta, rho_min, p):
+    """Gradients of -V_g and of each row of `evaluate`'s c: central differences of the compiled
+    problem where numba is installed, else the model's analytic gradients."""
+    kernel = _compiled()
+    if kernel is not None:
+        return kernel.gradients(np.asarray(alpha, dtype=float), float(beta), float(rho_min), p, *geometry(p),
+                                GRADIENT_STEP)
     dV_g, d_err, d_torque, d_rho = problem_gradients(alpha, beta, p)
     return -dV_g, np.array([d_err, -d_err, d_torque, -d_torque, -d_rho])
 
@@ -88,13 +145,13 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
 
     def f(alpha, grad):
         if grad.size:
-            grad[:] = gradients(alpha, beta, p)[0]
+            grad[:] = gradients(alpha, beta, rho_min, p)[0]
         return -at(alpha)[0]
 
     def g(result, alpha, grad):
         result[:] = at(alpha)[1]
         if grad.size:
-            grad[:] = gradients(alpha, beta, p)[1]
+            grad[:] = gradients(alpha, beta, rho_min, p)[1]
 
     opt.set_min_objective(f)
     opt.add_inequality_mconstraint(g, list(TOLERANCES / 10))

@@ -66,11 +66,13 @@ def hull_angles(p):
     return np.arctan2(-y, -x)
 
 
+@jitable
 def pair_attenuation(alpha_i, alpha_j, theta_ij, p):
     """maxAt_ji G_ji: the attenuation of T_i by T_j's jet (section 2.4)."""
     return p.max_at * gaussian(alpha_j - theta_ij, p.delta) * gaussian(alpha_i - theta_ij, p.delta)
 
 
+@jitable
 def hull_attenuation(alpha_i, phi_i, p):
     """The attenuation of T_i by its own jet hitting the hull."""
     return p.max_at_hull * gaussian(alpha_i + np.pi - phi_i, p.delta_hull)
@@ -97,6 +99,19 @@ def attenuations(alpha, p):
     return np.stack(at, axis=-1)
 
 
+@jitable
+def attenuations_of(alpha, theta, phi, p):
+    """`attenuations` of one configuration alpha (4,), thruster by thruster: the form the
+    compiled online solver runs (theta = `tandem_angles(p)`, phi = `hull_angles(p)`)."""
+    at = np.empty(N_THRUSTERS)
+    for i in range(N_THRUSTERS):
+        at[i] = 1.0 - hull_attenuation(alpha[i], phi[i], p)
+        for j in range(N_THRUSTERS):
+            if j != i:
+                at[i] -= pair_attenuation(alpha[i], alpha[j], theta[i, j], p)
+    return at
+
+
 def configuration_matrix(alpha, p):
     """T (eq. 3): tau = [f_x, f_y, gamma_z] = T f, moment row D_i = x_i S_i - y_i C_i (erratum)."""
     x, y = positions(p)
@@ -104,16 +119,19 @@ def configuration_matrix(alpha, p):
     return np.stack([c, s, x * s - y * c], axis=-2)
 
 
+@jitable
 def velocity_gains(alpha, at, p):
     """G_x = sum At_i cos(alpha_i) / D_u, G_y = sum At_i sin(alpha_i) / D_v (section 3.2.1)."""
     return np.sum(at * np.cos(alpha), axis=-1) / p.D_u, np.sum(at * np.sin(alpha), axis=-1) / p.D_v
 
 
+@jitable
 def velocity_gain(G_x, G_y, beta):
     """V_g, eq. 6."""
     return G_x * np.cos(beta) + G_y * np.sin(beta)
 
 
+@jitable
 def direction_error(G_x, G_y, beta):
     """arg(G_x, G_y) - beta_d, eq. 7, wrapped to (-pi, pi]."""
     return wrap(np.arctan2(G_y, G_x) - beta)
@@ -122,9 +140,16 @@ def direction_error(G_x, G_y, beta):
 def torque(alpha, at, p):
     """Gamma at full thrust f_max on every thruster (eq. 8): f_max sum At_i D_i."""
     x, y = positions(p)
+    return torque_at(alpha, at, x, y, p)
+
+
+@jitable
+def torque_at(alpha, at, x, y, p):
+    """`torque` with the thruster positions given (x, y = `positions(p)`)."""
     return p.f_max * np.sum(at * (x * np.sin(alpha) - y * np.cos(alpha)), axis=-1)
 
 
+@jitable
 def manoeuvrability(alpha, at, beta, p):
     """rho: velocity gain across beta_d over the gain along it (eq. 9, the physical reading).
 
@@ -140,8 +165,9 @@ def manoeuvrability(alpha, at, beta, p):
         Gl_x = np.sum(np.abs(at * np.sin(alpha)), axis=-1) / p.D_u
         Gl_y = np.sum(np.abs(at * np.cos(alpha)), axis=-1) / p.D_v
         sign = 1.0 if p.rho_reading == 1 else -1.0
+        G_x, G_y = velocity_gains(alpha, at, p)
         # |cos|, |sin|: as printed on Table 1's beta_d in [0, 90] deg, and mirror-symmetric beyond
-        return np.abs(Gl_x * np.abs(c) + sign * Gl_y * np.abs(s)) / velocity_gain(*velocity_gains(alpha, at, p), beta)
+        return np.abs(Gl_x * np.abs(c) + sign * Gl_y * np.abs(s)) / velocity_gain(G_x, G_y, beta)
     D_l = 1.0 / (c * c / p.D_u + s * s / p.D_v)
     D_t = 1.0 / (s * s / p.D_u + c * c / p.D_v)
     across = np.sum(np.abs(at * np.sin(alpha - beta)), axis=-1) / D_t
