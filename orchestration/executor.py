@@ -6,6 +6,7 @@ picklable: every task builds what it needs in its worker. Dask reschedules the t
 that dies, so a sweep loses no point when a worker is killed midway.
 """
 
+import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 
@@ -19,7 +20,9 @@ def executor(scheduler=None, workers=None):
         with Client(scheduler) as client:
             yield client.get_executor()
     else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
+        # spawned, not forked: a fork copies the parent's threads (numba's, a Dask client's) and
+        # its signal handlers half-way through whatever they were doing
+        with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             yield pool
 
 

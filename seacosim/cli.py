@@ -151,24 +151,16 @@ def cmd_optimise(args):
     import numpy as np
 
     # the options are checked before anything is computed: a bad one costs no GA time
+    if args.lambdas is not None:
+        return _optimise_all(args)
     if not 0.0 < args.lam < 1.0:
         raise ValueError(f"--lambda must lie in (0, 1), got {args.lam}")
-    if args.generations < 1:
-        raise ValueError(f"--generations must be >= 1 (all generations, a resumed checkpoint's included), "
-                         f"got {args.generations}")
-    if args.population < 2:
-        raise ValueError(f"--population must be >= 2 (tournament selection and crossover take pairs), "
-                         f"got {args.population}")
-    if args.ics < 1:
-        raise ValueError(f"--ics must be >= 1, got {args.ics}")
-    if not args.tolerance >= 0.0:
-        raise ValueError(f"--tolerance must be >= 0, got {args.tolerance}")
+    _check_ga_options(args)
     from .controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
     from .orchestration.executor import executor
-    from .orchestration.homing.design import GASettings, optimise
+    from .orchestration.homing.design import optimise
 
-    settings = GASettings(lam=args.lam, population=args.population, generations=args.generations,
-                          tolerance=args.tolerance, n_ics=args.ics)
+    settings = _ga_settings(args, args.lam)
     seed = None
     if args.seed_theta == "b8":
         seed = theta_for_lambda(args.lam)
@@ -193,6 +185,51 @@ def cmd_optimise(args):
                 f"population {settings.population}, {result.generations} generations, {settings.n_ics} initial conditions)")
     print(f"J_max {result.J_max:.6g}" + (f" (seed {result.seed_J_max:.6g})" if seed is not None else "")
           + f" after {result.generations} generations; wrote lambda {args.lam!r} to {args.output}")
+    return 0
+
+
+def _check_ga_options(args):
+    if args.generations < 1:
+        raise ValueError(f"--generations must be >= 1 (all generations, a resumed checkpoint's included), "
+                         f"got {args.generations}")
+    if args.population < 2:
+        raise ValueError(f"--population must be >= 2 (tournament selection and crossover take pairs), "
+                         f"got {args.population}")
+    if args.ics < 1:
+        raise ValueError(f"--ics must be >= 1, got {args.ics}")
+    if not args.tolerance >= 0.0:
+        raise ValueError(f"--tolerance must be >= 0, got {args.tolerance}")
+
+
+def _ga_settings(args, lam):
+    from .orchestration.homing.design import GASettings
+
+    return GASettings(lam=lam, population=args.population, generations=args.generations, tolerance=args.tolerance,
+                      n_ics=args.ics)
+
+
+def _optimise_all(args):
+    """--lambdas: every lambda's GA as a task, one table, then the sweep of that table."""
+    from .orchestration.executor import executor, sweep
+    from .orchestration.homing.design_all import design_all, parse_lambdas
+    from .orchestration.homing.sweep import lambda_sweep, write_sweep
+
+    lambdas = parse_lambdas(args.lambdas)
+    _check_ga_options(args)
+    if args.seed_theta not in (None, "b8"):
+        raise ValueError("--seed-theta with --lambdas: only b8 (each lambda's Table B.8 row)")
+    if args.checkpoint:
+        raise ValueError("--checkpoint names one lambda's file; with --lambdas use --checkpoint-dir")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    with executor(args.scheduler, workers=args.workers) as pool:
+        results = design_all(lambdas, _ga_settings(args, lambdas[0]), args.checkpoint_dir, pool,
+                             seed_b8=args.seed_theta == "b8", output=args.output)
+        for lam, (_, J, generations) in sorted(results.items()):
+            print(f"lambda {lam!r}: J_max {J:.6g} after {generations} generations")
+        rows = lambda_sweep(args.output, lambda fn, points: sweep(fn, points, pool))
+    folder = write_sweep(rows, args.sweep_output, args.output)
+    print(f"wrote {len(results)} rows to {args.output} and the sweep to {folder}")
     return 0
 
 
@@ -373,8 +410,11 @@ def build_parser():
     ident.add_argument("--output", default="tortuga_identified.json", help="the parameter set and its residuals")
     ident.set_defaults(func=cmd_tortuga_identify)
 
-    opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law for one lambda (paper 1, eq. 22)")
-    opt.add_argument("--lambda", dest="lam", type=float, required=True, help="weighting factor lambda in (0, 1)")
+    opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law (paper 1, eq. 22), one lambda or all")
+    which = opt.add_mutually_exclusive_group(required=True)
+    which.add_argument("--lambda", dest="lam", type=float, help="weighting factor lambda in (0, 1)")
+    which.add_argument("--lambdas", help="every lambda first:last:step (e.g. 0.05:0.95:0.05) or a list, each an "
+                                         "independent checkpointed task; then the sweep of the table they make")
     opt.add_argument("--generations", type=int, default=1000,
                      help="at most this many generations in all, a resumed checkpoint's included (default 1000)")
     opt.add_argument("--population", type=int, default=200, help="population size, at least 2 (default 200)")
@@ -385,6 +425,12 @@ def build_parser():
                                           "(default optimise_lambda_LAMBDA.npz in the working directory)")
     opt.add_argument("--output", default="coefficients.csv", help="coefficient table (Table B.8 format) to write")
     opt.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: this machine)")
+    opt.add_argument("--checkpoint-dir", default="optimise_checkpoints",
+                     help="with --lambdas: the folder of the lambdas' checkpoints, seen by every worker")
+    opt.add_argument("--workers", type=int, default=1,
+                     help="with --lambdas and no --scheduler: local processes (default 1: the batch engine "
+                          "already uses every core)")
+    opt.add_argument("--sweep-output", default="results/sweep", help="with --lambdas: the sweep's folder")
     opt.set_defaults(func=cmd_optimise)
 
     sw = sub.add_parser("sweep", help="lambda sweep of a coefficient table from chi0w: Table 3, Figs. 5a, 5b, 6")
