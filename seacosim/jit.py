@@ -46,6 +46,22 @@ def jitable(fn):
     return fn
 
 
+def _prefer_full_vectors():
+    """On an AVX-512 CPU, let LLVM use 512-bit vectors: its tuning for these CPUs prefers 256-bit
+    ones (prefer-256-bit), and the batch engine then runs 1.1 - 1.8x slower (bench_batch_engine,
+    same results bit for bit). Numba reads the CPU name and features once, at import; a user's
+    NUMBA_CPU_NAME or NUMBA_CPU_FEATURES is left alone."""
+    if "NUMBA_CPU_NAME" in os.environ or "NUMBA_CPU_FEATURES" in os.environ:
+        return
+    import llvmlite.binding as llvm
+
+    llvm.initialize_native_target()
+    features = llvm.get_host_cpu_features().flatten()
+    if "+avx512f" in features.split(","):
+        os.environ["NUMBA_CPU_NAME"] = llvm.get_host_cpu_name()
+        os.environ["NUMBA_CPU_FEATURES"] = features + ",-prefer-256-bit"
+
+
 def cache_dir():
     """Where numba's cache and the generated kernel modules live (never inside the package)."""
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "seacosim" / "numba"
@@ -57,6 +73,7 @@ def numba_enabled():
     if not _REGISTER:
         if "numba" not in sys.modules:
             _load_svml()
+            _prefer_full_vectors()
             # numba caches beside the source by default: inside an installed package; keep it out
             os.environ.setdefault("NUMBA_CACHE_DIR", str(cache_dir()))
         from numba.extending import register_jitable
