@@ -14,6 +14,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
+from flops import ARITHMETIC, TRANSCENDENTAL, operations_per_step, peak_flops  # noqa: E402
 
 from seacosim.controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
 from seacosim.fmus.medusa_plant.model import MedusaParams  # noqa: E402
@@ -42,6 +43,7 @@ def best_rate(fn, trajectory_steps, repeats):
 
 
 N_TRAJ = 2000
+CHI0 = [70.26, 70.26, 5.14, 0.1, 0.01, 0.001]  # moving, so that no term of the step is zero
 
 
 def batch_rate():
@@ -84,6 +86,15 @@ def main():
     print(f"  plain Python loop ({n_py} x {short.n_steps} steps):              {plain:12.4g} trajectory-steps/s")
     print(f"  ratio batch / numpy: {batch / vectorised:.1f}x; batch / plain Python: {batch / plain:.0f}x; "
           f"SVML on / off: {batch / no_svml:.2f}x")
+    ops = operations_per_step(simulate, CHI0, theta, short, *args)
+    arithmetic = sum(ops[k] for k in ARITHMETIC)
+    one_core, every_thread = peak_flops(numba)
+    print(f"  operations per trajectory-step (counted on the plain path): {arithmetic} arithmetic "
+          f"({', '.join(f'{ops[k]} {k}' for k in ARITHMETIC if ops[k])}) and "
+          f"{sum(ops[k] for k in TRANSCENDENTAL)} sin/cos")
+    print(f"  peak of an FMA kernel: {one_core:.3g} flop/s on one core, {every_thread:.3g} on "
+          f"{numba.get_num_threads()} threads; the engine does {batch * arithmetic:.3g} flop/s, "
+          f"{100 * batch * arithmetic / every_thread:.0f} % of that peak")
 
 
 if __name__ == "__main__":
