@@ -25,10 +25,14 @@ def parse_remotes(assignments):
         name, sep, address = assignment.partition("=")
         if not sep or not name:
             raise SystemFileError(f"--remote {assignment!r}: expected COMPONENT=udp://HOST:PORT")
+        if name in remotes:
+            raise SystemFileError(f"--remote {assignment!r}: {name} is given twice")
         try:
             remotes[name] = wire.parse_address(address)
         except ValueError as error:
             raise SystemFileError(f"--remote {assignment!r}: {error}") from None
+        if remotes[name][1] == 0:
+            raise SystemFileError(f"--remote {assignment!r}: port 0 is not an endpoint's port")
     return remotes
 
 

@@ -18,6 +18,7 @@ refused before any FMU is instantiated, so no step ends past the stop time.
 """
 
 import csv
+import fcntl
 import io
 import math
 import shutil
@@ -41,6 +42,7 @@ STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pendi
 
 
 FLUSH_SECONDS = 1.0  # a result CSV is on disk at most this much wall time behind the run
+MAX_STEPS = 1e9  # about a day of this master's steps: a mistyped stop time or step is refused
 
 
 class RunError(RuntimeError):
@@ -279,7 +281,10 @@ def step_count(name, start, stop, h):
     if not h > 0 or not stop > start:
         raise SystemFileError(f"step size {h} must be > 0 and stop time {stop} after start time {start}")
     steps = (stop - start) / h
-    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+    if not steps <= MAX_STEPS:  # inf too
+        raise SystemFileError(f"the run from {start:g} to {stop:g} s in steps of {h:g} s has {steps:.3g} steps, "
+                              f"more than {MAX_STEPS:.0e}")
+    if steps < 1.0 - 1e-9 or abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
         raise SystemFileError(f"step size {h} s does not divide the run from {start:g} to {stop:g} s "
                               f"({steps:.6g} steps); choose a step size or stop time that gives whole steps")
     return round(steps)
@@ -317,9 +322,15 @@ class ResultFile:
     def __init__(self, path):
         self.path = path
         try:
-            self.file = open(path, "wb", buffering=0)
+            self.file = open(path, "ab", buffering=0)  # truncated once it is ours (the lock)
         except OSError as error:
             raise OSError(f"result file {path}: {error.strerror or error}") from None
+        try:  # two runs into one file would interleave their rows
+            fcntl.flock(self.file, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self.file.close()
+            raise OSError(f"result file {path}: another run is writing it") from None
+        self.file.truncate(0)
         self.pending = io.StringIO(newline="")
         self.last = time.monotonic()
 

@@ -6,13 +6,14 @@ import time
 
 import numpy as np
 
+MIN_FACTOR, MAX_FACTOR = 1e-3, 1e6  # a thousandth of real time (a 0.1 s step every 100 s) .. as fast as it goes
 SPIN = 0.0005  # s: sleep until this close to a step's start, then spin, for sub-millisecond starts
 
 
 class Pacer:
     def __init__(self, factor, step_size):
-        if not factor > 0:
-            raise ValueError(f"--real-time-factor must be > 0, got {factor}")
+        if not MIN_FACTOR <= factor <= MAX_FACTOR:  # NaN too
+            raise ValueError(f"--real-time-factor must lie in [{MIN_FACTOR:g}, {MAX_FACTOR:g}], got {factor}")
         self.factor, self.period = factor, step_size / factor
         self.start = None
         self.lateness = []

@@ -17,6 +17,7 @@ outage window of simulation time. A lost request means no answer, so each costs 
 import heapq
 import select
 import socket
+import sys
 import time
 
 import numpy as np
@@ -181,7 +182,7 @@ class RemoteInstance:
     def _transition(self, state, t):
         self.state = "live" if state == "recovered" else state
         self.transitions.append({"time": t, "state": state})
-        print(f"{self.name}: {state} at t = {t:g} s", flush=True)
+        print(f"{self.name}: {state} at t = {t:g} s", file=sys.stderr, flush=True)  # stdout may be JSON
 
     def report(self):
         lost = self.expected + 1 - self.stats["received"]  # requests (INIT included) never answered in time

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .system import SystemFileError
+from .system import SystemFileError, checked_value
 
 VERSION = 1
 ACTIONS = ("set", "override", "bias", "noise", "release")
@@ -204,8 +204,13 @@ def check_scenario(scenario, system, start, stop, remote=()):
             if variable.causality not in ("parameter", "input"):
                 _fail(path, event.line, f"{where}: {event.variable} is a {variable.causality}, not an input or "
                                         "a tunable parameter")
-            if variable.type != "Real" and event.value != int(event.value):
-                _fail(path, event.line, f"{where}: {event.variable} is an {variable.type}, got {event.value}")
+            try:  # type and declared range, as a parameter binding: 4294967298 is not wrapped to 2
+                checked_value(event.component, variable, event.value)
+            except SystemFileError as error:
+                _fail(path, event.line, f"{where}: {str(error).split(': ', 1)[1]}")
+            if any(c.target == event.component and c.input == event.variable for c in system.connections):
+                _fail(path, event.line, f"{where}: {event.variable} is connected, and the connection would "
+                                        "overwrite the value at the next step (use override)")
         elif variable.causality != "input":
             _fail(path, event.line, f"{where}: {event.variable} is a {variable.causality}; {event.action} "
                                     "applies to inputs")

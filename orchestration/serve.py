@@ -9,6 +9,7 @@ just means that the next step starts from the time the next packet carries.
 
 import json
 import socket
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -82,7 +83,7 @@ class Endpoint:
                 self.last, time = sequence, time + step
             outputs = self.instance.get_outputs()
         except Exception as error:  # fmpy's FMICallException: no answer, the master's watchdog acts
-            print(f"{self.component.name}: {error}", flush=True)
+            print(f"{self.component.name}: {error}", file=sys.stderr, flush=True)
             return
         self.socket.sendto(wire.encode(wire.OUTPUTS, sequence, time, 0.0,
                                        [float(outputs[name]) for name in self.map["outputs"]]), sender)

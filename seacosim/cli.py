@@ -10,6 +10,7 @@ from pathlib import Path
 
 from .controllers.fourier_homing.coefficients import TABLE_B8
 from . import interrupts
+from .outputs import PLOT_SUFFIXES, output_path
 from .conventions import FAILED_PORT, FAILED_STARBOARD, MAX_SUBSTEPS
 from .fmus.medusa_plant.model import MedusaParams
 from .orchestration.homing.closed_loop import HomingSetup
@@ -27,6 +28,8 @@ def setup_from_args(args):
         raise ValueError(f"T_f (--tf) must be finite, got {args.tf}")
     if not 1 <= args.substeps <= MAX_SUBSTEPS:
         raise ValueError(f"--substeps must lie in [1, {MAX_SUBSTEPS}], got {args.substeps}")
+    if not args.tf / args.dt <= 1e9:
+        raise ValueError(f"T_f / dT (--tf {args.tf} / --dt {args.dt}) is more than 1e9 steps")
     n_steps = round(args.tf / args.dt)
     if n_steps < 1 or abs(n_steps * args.dt - args.tf) > 1e-9 * max(1.0, args.tf):
         raise ValueError(f"T_f (--tf {args.tf}) must be a positive multiple of dT (--dt {args.dt})")
@@ -96,7 +99,7 @@ def cmd_lut(args):
 
     if not 0 < args.step_deg <= 10:
         raise ValueError(f"--step-deg must lie in (0, 10], got {args.step_deg}")
-    Path(args.output).parent.mkdir(parents=True, exist_ok=True)  # a folder that cannot be made fails now, not after
+    output_path(args.output, "--output", (".npz",))  # before the search, not after; numpy would add .npz
     from .controllers.tortuga_steering.lut_search import generate  # compiles with numba
 
     table = generate(args.step_deg, TortugaParams())
@@ -124,6 +127,9 @@ def cmd_tortuga_identify(args):
         raise ValueError(f"--readings: unknown {', '.join(unknown)}; known: {', '.join(identify.READINGS)}")
     if not 1.0 <= args.step_deg <= 10.0:
         raise ValueError(f"--step-deg must lie in [1, 10], got {args.step_deg}")
+    if args.maxiter < 0:
+        raise ValueError(f"--maxiter must be >= 0 (0: only the final check), got {args.maxiter}")
+    output_path(args.output, "--output")
     checks = {}
     for reading in readings:
         print(f"fitting with the {reading} gain on a {args.step_deg:g}-degree grid ...", flush=True)
@@ -171,9 +177,12 @@ def cmd_optimise(args):
             raise ValueError(f"--seed-theta: {error}") from None
         if seed.shape != (11,):
             raise ValueError(f"--seed-theta takes 11 numbers b0,b1,c1,...,b5,c5 (or b8), got {seed.size}")
+        if not np.all(np.isfinite(seed)):
+            raise ValueError(f"--seed-theta: every number must be finite, got {args.seed_theta}")
     # lambda as repr writes it, the shortest text that reads back as the same float: 0.123 and
     # 0.124 get checkpoints of their own
-    checkpoint = args.checkpoint or f"optimise_lambda_{args.lam!r}.npz"
+    checkpoint = output_path(args.checkpoint or f"optimise_lambda_{args.lam!r}.npz", "--checkpoint")
+    output_path(args.output, "--output")
     if args.scheduler:
         with executor(args.scheduler) as pool:
             result = optimise(settings, seed, checkpoint, map_fn=pool.map)
@@ -197,8 +206,8 @@ def _check_ga_options(args):
                          f"got {args.population}")
     if args.ics < 1:
         raise ValueError(f"--ics must be >= 1, got {args.ics}")
-    if not args.tolerance >= 0.0:
-        raise ValueError(f"--tolerance must be >= 0, got {args.tolerance}")
+    if not 0.0 <= args.tolerance < math.inf:
+        raise ValueError(f"--tolerance must be finite and >= 0, got {args.tolerance}")
 
 
 def _ga_settings(args, lam):
@@ -222,6 +231,7 @@ def _optimise_all(args):
         raise ValueError("--checkpoint names one lambda's file; with --lambdas use --checkpoint-dir")
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    output_path(args.output, "--output")
     with executor(args.scheduler, workers=args.workers) as pool:
         results = design_all(lambdas, _ga_settings(args, lambdas[0]), args.checkpoint_dir, pool,
                              seed_b8=args.seed_theta == "b8", output=args.output)
@@ -254,9 +264,17 @@ def cmd_compare_mpc(args):
     from .orchestration.homing.results import run_homing_system
 
     rows = []
-    lambdas = [float(v) for v in args.lambdas.split(",")]
+    from .controllers.fourier_homing.coefficients import theta_for_lambda
+
+    try:
+        lambdas = [float(v) for v in args.lambdas.split(",")]
+    except ValueError:
+        raise ValueError(f"--lambdas {args.lambdas!r}: expected comma-separated numbers") from None
     if not all(0.0 <= lam <= 1.0 for lam in lambdas):
         raise ValueError(f"--lambdas must lie in [0, 1], got {args.lambdas}")
+    for lam in lambdas:  # the Fourier leg needs Table B.8's row: refused now, not after the MPC runs
+        theta_for_lambda(lam)
+    output_path(args.output, "--output")
     for lam in lambdas:
         for law, system in (("MPC", "medusa_mpc"), ("Fourier (Table B.8)", "medusa_fourier")):
             metrics = run_homing_system(system, [f"Controller.lambda={lam}"], stop_time=args.stop_time,
@@ -316,6 +334,10 @@ def cmd_run(args):
     from .orchestration.homing import results as homing_results
     from .orchestration.tortuga import results as tortuga_results
 
+    if not 0.0 < args.R_f < math.inf:
+        raise ValueError(f"--R-f must be > 0 and finite, got {args.R_f}")
+    output_path(args.output, "--output")
+    output_path(args.plot, "--plot", PLOT_SUFFIXES)
     run = run_system(args.system, args.set, args.algorithm, args.stop_time, args.output, args.step_size, args.fmus,
                      args.scenario)
     result = tortuga_results.evaluate(run, args.plot) or homing_results.evaluate(run, args.plot, args.R_f)
@@ -333,6 +355,8 @@ def cmd_run(args):
 def cmd_hil(args):
     from .orchestration.hil import run_hil
 
+    output_path(args.output, "--output")
+    output_path(args.port_map, "--port-map")
     _, _, report = run_hil(args.system, args.remote, args.real_time_factor, args.scenario, args.output,
                            args.stop_time, args.set, args.fmus, args.port_map, args.deadline)
     if args.json:
@@ -354,6 +378,7 @@ def cmd_hil(args):
 def cmd_serve(args):
     from .orchestration.serve import serve
 
+    output_path(args.port_map, "--port-map")
     serve(args.target, args.listen, args.fmus, args.port_map)
     return 0
 

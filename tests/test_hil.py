@@ -146,7 +146,10 @@ def test_reference_endpoint_in_plain_python_runs_as_the_controller(fmu_dir, tmp_
     (["--remote", "Pilot=udp://127.0.0.1:4000"], "system medusa_fourier has no component 'Pilot'"),
     (["--remote", "Controller"], "expected COMPONENT=udp://HOST:PORT"),
     (["--remote", "Controller=udp://127.0.0.1:4000", "--set", "Controller.lambda=0.5"], "Controller is remote"),
-    (["--real-time-factor", "0"], "--real-time-factor must be > 0"),
+    (["--real-time-factor", "0"], "--real-time-factor must lie in [0.001, 1e+06]"),
+    (["--real-time-factor", "1e-300"], "--real-time-factor must lie in"),
+    (["--remote", "Controller=udp://127.0.0.1:0"], "port 0 is not an endpoint's port"),
+    (["--port-map", "/proc/none/map.json"], "--port-map /proc/none/map.json: its folder cannot be made"),
 ])
 def test_bad_hil_arguments_are_refused_before_the_run(fmu_dir, capsys, argv, message):
     assert main(["hil", "medusa_fourier", "--fmus", str(fmu_dir), *argv]) == 2

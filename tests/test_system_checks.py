@@ -184,7 +184,7 @@ def test_an_output_that_cannot_be_written_is_one_line(tmp_path, fmu_dir, output)
                            "--stop-time", "2", "--output", output.format(tmp=tmp_path)], capture_output=True, text=True)
     assert done.returncode == 2 and "Traceback" not in done.stderr
     lines = [line for line in done.stderr.splitlines() if line.startswith("seacosim run: error:")]
-    assert len(lines) == 1 and ("No space left" in lines[0] or "a_file" in lines[0])  # the cause, named
+    assert len(lines) == 1 and ("not a regular file" in lines[0] or "its folder cannot be made" in lines[0])
 
 
 def test_a_long_run_does_not_grow_in_memory(tmp_path, fmu_dir):
@@ -230,3 +230,57 @@ def test_an_interrupt_inside_compiled_code_is_an_interrupt(monkeypatch, capsys):
     parser._subparsers._group_actions[0].choices["demo"].set_defaults(func=compiled)
     assert main(["demo"]) == 130
     assert "interrupted" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["run", "medusa_fourier", "--stop-time", "1e-10"], "does not divide the run"),  # no step at all
+    (["run", "medusa_fourier", "--stop-time", "1e20"], "more than 1e+09"),
+    (["run", "medusa_fourier", "--stop-time", "1e308"], "more than 1e+09"),
+    (["run", "medusa_fourier", "--stop-time", "10", "--step-size", "1e-300"], "more than 1e+09"),
+    (["simulate", "--law", "switching", "--tf", "1e300"], "more than 1e9 steps"),
+    (["run", "medusa_fourier", "--R-f", "0"], "--R-f must be > 0"),
+    (["run", "medusa_fourier", "--plot", "{tmp}/figure"], "the name must end in .png or .pdf or .svg"),
+    (["lut", "--output", "{tmp}/lut.txt"], "the name must end in .npz"),
+    (["optimise", "--lambda", "0.5", "--checkpoint", "{tmp}/fifo"], "not a regular file"),
+    (["run", "medusa_fourier", "--output", "{tmp}/fifo"], "not a regular file"),  # a pipe would block the run
+    (["compare-mpc", "--lambdas", "0.33"], "lambda 0.33 has no row"),
+    (["hil", "medusa_fourier", "--remote", "Controller=udp://127.0.0.1:4000",
+      "--remote", "Controller=udp://127.0.0.1:4001"], "Controller is given twice"),
+    (["tortuga-identify", "--maxiter", "-1"], "--maxiter must be >= 0"),
+    (["optimise", "--lambda", "0.5", "--tolerance", "inf"], "--tolerance must be finite"),
+])
+def test_abuse_found_by_the_adversarial_pass_is_refused_up_front(argv, message, fmu_dir, tmp_path, capsys):
+    os.mkfifo(tmp_path / "fifo")
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    started = time.monotonic()
+    assert main([*argv, *(["--fmus", str(fmu_dir)] if argv[0] in ("run", "hil", "compare-mpc") else [])]) == 2
+    assert time.monotonic() - started < 30  # refused, not computed first
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
+    assert (tmp_path / "fifo").exists() and not (tmp_path / "fifo").is_file()  # never replaced
+
+
+def test_two_runs_into_one_result_file_do_not_mix(fmu_dir, tmp_path):
+    output = tmp_path / "same.csv"
+    first = _stream_run(fmu_dir, output, 1_000_000)
+    try:
+        deadline = time.monotonic() + 120
+        while (not output.is_file() or output.stat().st_size == 0) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        second = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--fmus", str(fmu_dir),
+                                 "--stop-time", "1", "--output", str(output)], capture_output=True, text=True)
+        assert second.returncode == 2 and "another run is writing it" in second.stderr
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=60)
+    _whole_rows(output)
+
+
+def test_reach_times_are_on_the_runs_clock(tmp_path, fmu_dir):
+    from seacosim.orchestration.homing.results import run_homing_system
+
+    shifted = system_copy(tmp_path, "medusa_fourier", fmu_dir, lambda t: t.replace('startTime="0"', 'startTime="5"'))
+    late = run_homing_system(shifted, stop_time=1605.0)
+    on_time = run_homing_system("medusa_fourier", fmu_dir=fmu_dir)
+    assert late["t_first"] == pytest.approx(on_time["t_first"] + 5.0)
+    assert late["J_ISE"] == pytest.approx(on_time["J_ISE"], rel=1e-12)

@@ -52,7 +52,8 @@ def homing_metrics(columns, rows, system, R_f=5.0):
     i_first = int(np.argmax(inside)) if inside.any() else -1
     outside = np.flatnonzero(~inside)
     i_stay = int(outside[-1]) + 1 if outside.size else 0
-    result["t_first"], result["t_stay"] = reach_times(i_first, i_stay, len(t) - 1, h)
+    # on the run's clock, as the CSV: reach_times counts from the first sample
+    result["t_first"], result["t_stay"] = (None if v is None else float(t[0]) + v for v in reach_times(i_first, i_stay, len(t) - 1, h))
     result["R_f"] = R_f
     return result
 
