@@ -219,6 +219,7 @@ def load_models(system):
             where = f" nor in {Path(system.fmu_dir).resolve()}" if system.fmu_dir is not None else ""
             raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu}{where} "
                                   "(build the FMUs with `seacosim build`, or give their folder with --fmus)")
+        workdirs.check_archive(component.fmu, SystemFileError, "FMU")  # what extracting it at the run would refuse
         try:
             component.model = read_model_description(str(component.fmu))
         except Exception as error:

@@ -43,9 +43,9 @@ def private_dir(kind):
     return tempfile.mkdtemp(prefix=f"seacosim_{kind}_{os.getpid()}_")
 
 
-def extract(archive, kind, error, what="zip archive"):
-    """Extract a zip archive into a new private folder; `error(message)` builds the exception
-    raised for an archive that is not a zip, too large, or has a member that would land outside."""
+def check_archive(archive, error, what="zip archive"):
+    """Refuse (`error(message)`) an archive that is not a zip, holds too many or too large
+    members, or a member that would land outside its folder; without extracting it."""
     try:
         with zipfile.ZipFile(archive) as opened:
             members = opened.infolist()
@@ -61,6 +61,11 @@ def extract(archive, kind, error, what="zip archive"):
         total += member.file_size
         if total > MAX_ARCHIVE_BYTES:
             raise error(f"{archive}: more than {MAX_ARCHIVE_BYTES >> 30} GiB once extracted")
+
+
+def extract(archive, kind, error, what="zip archive"):
+    """Extract a zip archive (`check_archive`) into a new private folder."""
+    check_archive(archive, error, what)
     folder = private_dir(kind)
     try:
         with zipfile.ZipFile(archive) as opened:

@@ -306,13 +306,18 @@ def cmd_validate(args):
     from .orchestration.master import resolution_order, step_count
     from .orchestration.shipped import SYSTEMS, resolve_system
     from .orchestration.system import SystemFileError, open_system
+    from .orchestration.workdirs import check_archive
 
     targets = args.paths or [*sorted(Path(args.fmus).glob("*.fmu")), *SYSTEMS]
     failures = 0
     for target in targets:
         path = Path(target)
         if path.suffix == ".fmu":
-            problems = validate_fmu(str(path)) if path.is_file() else [f"file not found: {path}"]
+            try:  # what the master would refuse to extract, before fmpy reads it
+                check_archive(path, SystemFileError, "FMU") if path.is_file() else None
+                problems = validate_fmu(str(path)) if path.is_file() else [f"file not found: {path}"]
+            except SystemFileError as error:
+                problems = [str(error)]
         else:
             try:
                 with open_system(resolve_system(target), args.fmus) as system:

@@ -284,3 +284,20 @@ def test_reach_times_are_on_the_runs_clock(tmp_path, fmu_dir):
     on_time = run_homing_system("medusa_fourier", fmu_dir=fmu_dir)
     assert late["t_first"] == pytest.approx(on_time["t_first"] + 5.0)
     assert late["J_ISE"] == pytest.approx(on_time["J_ISE"], rel=1e-12)
+
+
+def test_validate_refuses_an_fmu_the_run_would_refuse(tmp_path, fmu_dir, capsys):
+    import shutil
+    import zipfile
+
+    fmu = tmp_path / "ThrusterPower.fmu"
+    shutil.copy(Path(fmu_dir) / "ThrusterPower.fmu", fmu)
+    with zipfile.ZipFile(fmu, "a") as archive:
+        archive.writestr("../../outside.txt", "escape")
+    assert main(["validate", str(fmu)]) == 1
+    assert "would be extracted outside the archive's folder" in capsys.readouterr().out
+    folder = system_copy(tmp_path / "system", "medusa_fourier", tmp_path)  # its Power is that FMU
+    for name in ("MedusaPlant.fmu", "FourierHoming.fmu"):
+        shutil.copy(Path(fmu_dir) / name, tmp_path / name)
+    with pytest.raises(SystemFileError, match="component Power|would be extracted outside"):
+        load_system(folder)
