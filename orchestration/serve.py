@@ -15,7 +15,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from . import wire
+from . import wire, workdirs
 from .master import Instance
 from .shipped import resolve_system
 from .system import Component, SystemFileError, open_system
@@ -27,6 +27,7 @@ def served_component(target, fmu_dir=None):
     if target.endswith(".fmu"):
         if not Path(target).is_file():
             raise SystemFileError(f"FMU file not found: {target}")
+        workdirs.check_archive(target, SystemFileError, "FMU")  # refused now, not at the first run
         yield Component(Path(target).stem, Path(target), {}, read_model_description(target))
         return
     system_name, dot, name = target.rpartition(".")

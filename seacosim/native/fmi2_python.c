@@ -23,6 +23,8 @@
  * - a NULL component, or a pointer that is not a live instance of this library (freed, say),
  *   gives fmi2Error; so does an FMU state pointer that is not a live state made by a seacosim
  *   FMU, and the slave refuses a state of another FMU or one whose values fail its checks;
+ * - fmi2GetRealStatus(fmi2LastSuccessfulTime) and fmi2GetBooleanStatus(fmi2Terminated) ask the
+ *   slave, which keeps its time in its FMU state and asks to stop after a discarded step;
  * - a host without Python (a C program) needs no LD_PRELOAD: libpython (recorded at build time
  *   in resources/loader.txt, or $SEACOSIM_LIBPYTHON) is loaded and initialised as the
  *   interpreter recorded there (or $SEACOSIM_PYTHON), so that its environment's packages
@@ -520,7 +522,8 @@ static const char* const SET_NAMES[] = {"fmi2SetReal", "fmi2SetInteger", "fmi2Se
 static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], size_t n, enum kind kind, void* out) {
     GUARD(c)
     if (n && (!vr || !out)) {
-        log_error(&inst->functions, inst->name, "%s: NULL value reference or value array for %zu values", GET_NAMES[kind], n);
+        log_error(&inst->functions, inst->name, "%s: NULL value reference or value array for %zu values",
+                  GET_NAMES[kind], n);
         RETURN(fmi2Error);
     }
     PyObject* refs = references(vr, n);
@@ -554,7 +557,8 @@ static fmi2Status get_values(fmi2Component c, const fmi2ValueReference vr[], siz
 static fmi2Status set_values(fmi2Component c, const fmi2ValueReference vr[], size_t n, enum kind kind, const void* in) {
     GUARD(c)
     if (n && (!vr || !in)) {
-        log_error(&inst->functions, inst->name, "%s: NULL value reference or value array for %zu values", SET_NAMES[kind], n);
+        log_error(&inst->functions, inst->name, "%s: NULL value reference or value array for %zu values",
+                  SET_NAMES[kind], n);
         RETURN(fmi2Error);
     }
     PyObject* refs = references(vr, n);
@@ -714,7 +718,8 @@ EXPORT fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate state, fmi
 EXPORT fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte in[], size_t size, fmi2FMUstate* state) {
     GUARD(c)
     if (!in || !state) {
-        log_error(&inst->functions, inst->name, "fmi2DeSerializeFMUstate: NULL %s", in ? "pointer for the state" : "bytes");
+        log_error(&inst->functions, inst->name, "fmi2DeSerializeFMUstate: NULL %s",
+                  in ? "pointer for the state" : "bytes");
         RETURN(fmi2Error);
     }
     PyObject* bytes = py_PyBytes_FromStringAndSize(in, (Py_ssize_t)size);
