@@ -180,15 +180,20 @@ def _connectors(root):
     return result
 
 
-def _time(text, what):
-    """A finite time from the SSD; SystemFileError naming `what` otherwise."""
+def _finite(value, where):
+    """float(value); SystemFileError '<where> is not a number' or '... is not finite' otherwise."""
     try:
-        value = float(text)
+        number = float(value)
     except (TypeError, ValueError):
-        raise SystemFileError(f"{what} = {text!r} is not a number") from None
-    if not math.isfinite(value):
-        raise SystemFileError(f"{what} = {text!r} is not finite")
-    return value
+        raise SystemFileError(f"{where} is not a number") from None
+    if not math.isfinite(number):
+        raise SystemFileError(f"{where} is not finite")
+    return number
+
+
+def _time(text, what):
+    """A finite time from the SSD."""
+    return _finite(text, f"{what} = {text!r}")
 
 
 def _default_experiment(root):
@@ -303,12 +308,7 @@ def checked_value(component, variable, value):
         if str(value).strip().lower() not in BOOLEANS:
             raise SystemFileError(f"{where} is not a Boolean (true, false, 1 or 0)")
         return BOOLEANS[str(value).strip().lower()]
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise SystemFileError(f"{where} is not a number") from None
-    if not math.isfinite(number):
-        raise SystemFileError(f"{where} is not finite")
+    number = _finite(value, where)
     if kind in ("Integer", "Enumeration"):
         if number != int(number) or not INT32[0] <= number <= INT32[1]:
             raise SystemFileError(f"{where} is not a 32-bit integer")
