@@ -91,13 +91,14 @@ def test_outage_delay_and_duplicates_on_the_link(controller, fmu_dir, tmp_path):
     columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=100.0,
                                     scenario=faults, stop_time=40.0, fmu_dir=fmu_dir, deadline=0.05)
     link = report["links"]["Controller"]
-    around = [t for t in link["transitions"] if 19.9 < t["time"] < 28.0]  # a loaded machine may add late answers
+    around = [t for t in link["transitions"] if 19.9 < t["time"] < 29.0]  # a loaded machine may add late answers
     assert [t["state"] for t in around] == ["hold", "failsafe", "recovered"]
     hold, failsafe, recovered = (t["time"] for t in around)
     assert hold == pytest.approx(20.1) and failsafe == pytest.approx(21.0)  # the answer of 20.1 s is the first lost
     # fail-safe does not wait, so the first answers after the outage (delayed 2 +- 1 ms: 2 to 3 steps at
-    # K = 100) arrive between steps; it is back within two seconds of simulation time
-    assert 25.1 < recovered < 27.0
+    # K = 100) arrive between steps; it is back within three seconds of simulation time (30 ms of wall
+    # time: a loaded 2-core machine measured 27.2 s, a quiet one 25.3 - 26.5 s)
+    assert 25.1 < recovered < 28.5
     assert link["dropped"] == 51  # the requests sent at 20 .. 25 s
     assert link["failsafe_steps"] >= round((recovered - 21.0) / 0.1)
     assert link["duplicated"] > 100 and link["malformed"] == 0
