@@ -97,7 +97,7 @@ def test_outage_delay_and_duplicates_on_the_link(controller, fmu_dir, tmp_path):
     assert hold == pytest.approx(20.1) and failsafe == pytest.approx(21.0)  # the answer of 20.1 s is the first lost
     # fail-safe does not wait, so the first answers after the outage (delayed 2 +- 1 ms: 2 to 3 steps at
     # K = 100) arrive between steps; it is back within three seconds of simulation time (30 ms of wall
-    # time: a loaded 2-core machine measured 27.2 s, a quiet one 25.3 - 26.5 s)
+    # time: a CI run on this loaded 2-core machine measured 27.2 s)
     assert 25.1 < recovered < 28.5
     assert link["dropped"] == 51  # the requests sent at 20 .. 25 s
     assert link["failsafe_steps"] >= round((recovered - 21.0) / 0.1)
