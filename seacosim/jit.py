@@ -86,6 +86,12 @@ def numba_enabled():
     return numba
 
 
+def source_files(*functions):
+    """The files of the modules that define `functions`, sorted: what a cached kernel that
+    inlines them depends on (`cached_kernel_module`'s sources)."""
+    return sorted({Path(sys.modules[fn.__module__].__file__) for fn in functions})
+
+
 def cached_kernel_module(template, tag, namespace, sources):
     """Import a copy of the module file `template` whose njit(cache=True) functions see
     `namespace` as globals, so that numba's on-disk cache hits in every later process.
@@ -125,4 +131,4 @@ def cached_kernel_module(template, tag, namespace, sources):
     return module
 
 
-__all__ = ["cache_dir", "cached_kernel_module", "jitable", "numba_enabled"]
+__all__ = ["cache_dir", "cached_kernel_module", "jitable", "numba_enabled", "source_files"]

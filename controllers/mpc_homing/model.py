@@ -6,7 +6,6 @@ again. The prediction is the project's own plant and power model (`fmus/medusa_p
 scipy's L-BFGS-B with box bounds, its gradient by central differences computed in parallel.
 """
 
-import sys
 from pathlib import Path
 from typing import NamedTuple
 
@@ -16,7 +15,7 @@ from scipy.optimize import minimize
 from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
 from ...fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
-from ...jit import cached_kernel_module, jitable, numba_enabled
+from ...jit import cached_kernel_module, jitable, numba_enabled, source_files
 
 
 class MpcSettings(NamedTuple):
@@ -74,9 +73,9 @@ def _compiled():
     except ImportError:  # an FMU host without numba
         return _window_cost, _numpy_gradient
     # the files whose functions the prediction inlines: a change to any is a new cache entry
-    sources = sorted({Path(sys.modules[fn.__module__].__file__) for fn in (_window_cost, step, vehicle_power, saturate)})
     kernel = cached_kernel_module(Path(__file__).with_name("prediction_kernel.py"), "mpc",
-                                  {"numba": numba, "np": np, "window_cost": _window_cost}, sources)
+                                  {"numba": numba, "np": np, "window_cost": _window_cost},
+                                  source_files(_window_cost, step, vehicle_power, saturate))
     return kernel.cost, kernel.gradient
 
 

@@ -11,7 +11,6 @@ SLSQP's gradients are central differences of it; without numba, numpy and the mo
 analytic gradients.
 """
 
-import sys
 import time
 from functools import lru_cache
 from pathlib import Path
@@ -35,7 +34,7 @@ from ...fmus.tortuga_allocation.model import (
     velocity_gains,
     wrap,
 )
-from ...jit import cached_kernel_module, jitable, numba_enabled
+from ...jit import cached_kernel_module, jitable, numba_enabled, source_files
 
 ALGORITHMS = {"cobyla": nlopt.LN_COBYLA, "slsqp": nlopt.LD_SLSQP, "isres": nlopt.GN_ISRES}
 SEARCH_HALF_WIDTH = np.deg2rad(60.0)  # as the LUT: alpha_i within beta_d +- 60 deg
@@ -83,10 +82,9 @@ def _compiled():
         numba = numba_enabled()
     except ImportError:  # an FMU host without numba: numpy
         return None
-    sources = sorted({Path(sys.modules[fn.__module__].__file__) for fn in (problem, wrap)})
     return cached_kernel_module(Path(__file__).with_name("online_kernel.py"), "online",
                                 {"numba": numba, "np": np, "problem": problem, "attenuations_of": attenuations_of},
-                                sources)
+                                source_files(problem, wrap))
 
 
 def evaluate(alpha, beta, rho_min, p):

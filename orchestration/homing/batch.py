@@ -11,7 +11,6 @@ waits on latency. Stepping BLOCK trajectories side by side within each time step
 core independent work to overlap; the threads (prange) take whole blocks.
 """
 
-import sys
 from functools import lru_cache
 from pathlib import Path
 
@@ -20,7 +19,7 @@ import numpy as np
 from ...conventions import saturate
 from ...fmus.medusa_plant.model import MedusaParams, step
 from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
-from ...jit import cached_kernel_module, numba_enabled
+from ...jit import cached_kernel_module, numba_enabled, source_files
 from .closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
 from .laws import LAWS, homing_law
 
@@ -62,9 +61,8 @@ def compiled_kernel(law_name, substeps):
         old_state_of=_row_getter(OLD, 6), costs_of=_row_getter(COSTS, 4),
     )
     # the files whose functions the kernel inlines: a change to any of them is a new cache entry
-    sources = {Path(sys.modules[fn.__module__].__file__) for fn in (law, make_loop_stages, step, vehicle_power,
-                                                                  saturate, _row_getter)}
-    return cached_kernel_module(KERNEL_TEMPLATE, f"batch_{law_name}_{substeps}", namespace, sorted(sources)).kernel
+    sources = source_files(law, make_loop_stages, step, vehicle_power, saturate, _row_getter)
+    return cached_kernel_module(KERNEL_TEMPLATE, f"batch_{law_name}_{substeps}", namespace, sources).kernel
 
 
 def simulate_batch(law, ic, coeffs, setup=HomingSetup(), plant=MedusaParams(), power=PowerParams()):
