@@ -34,6 +34,7 @@ from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2Ca
 from fmpy.logging import addLoggerProxy
 
 from . import workdirs
+from ..conventions import MAX_STEPS
 from ..interrupts import check as check_interrupts, deferred
 from .system import SystemFileError
 
@@ -42,7 +43,6 @@ STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pendi
 
 
 FLUSH_SECONDS = 1.0  # a result CSV is on disk at most this much wall time behind the run
-MAX_STEPS = 1e9  # about a day of this master's steps: a mistyped stop time or step is refused
 
 
 class RunError(RuntimeError):

@@ -11,7 +11,7 @@ from pathlib import Path
 from .controllers.fourier_homing.coefficients import TABLE_B8
 from . import interrupts
 from .outputs import PLOT_SUFFIXES, output_path
-from .conventions import FAILED_PORT, FAILED_STARBOARD, MAX_SUBSTEPS
+from .conventions import FAILED_PORT, FAILED_STARBOARD, MAX_STEPS, MAX_SUBSTEPS
 from .fmus.medusa_plant.model import MedusaParams
 from .orchestration.homing.closed_loop import HomingSetup
 
@@ -28,8 +28,8 @@ def setup_from_args(args):
         raise ValueError(f"T_f (--tf) must be finite, got {args.tf}")
     if not 1 <= args.substeps <= MAX_SUBSTEPS:
         raise ValueError(f"--substeps must lie in [1, {MAX_SUBSTEPS}], got {args.substeps}")
-    if not args.tf / args.dt <= 1e9:
-        raise ValueError(f"T_f / dT (--tf {args.tf} / --dt {args.dt}) is more than 1e9 steps")
+    if not args.tf / args.dt <= MAX_STEPS:
+        raise ValueError(f"T_f / dT (--tf {args.tf} / --dt {args.dt}) is more than 1e9 steps")  # MAX_STEPS
     n_steps = round(args.tf / args.dt)
     if n_steps < 1 or abs(n_steps * args.dt - args.tf) > 1e-9 * max(1.0, args.tf):
         raise ValueError(f"T_f (--tf {args.tf}) must be a positive multiple of dT (--dt {args.dt})")
@@ -165,6 +165,7 @@ def cmd_optimise(args):
     from .controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
     from .orchestration.executor import executor
     from .orchestration.homing.design import optimise
+    from .orchestration.homing.design_all import checkpoint_path
 
     settings = _ga_settings(args, args.lam)
     seed = None
@@ -181,7 +182,7 @@ def cmd_optimise(args):
             raise ValueError(f"--seed-theta: every number must be finite, got {args.seed_theta}")
     # lambda as repr writes it, the shortest text that reads back as the same float: 0.123 and
     # 0.124 get checkpoints of their own
-    checkpoint = output_path(args.checkpoint or f"optimise_lambda_{args.lam!r}.npz", "--checkpoint")
+    checkpoint = output_path(args.checkpoint or checkpoint_path(".", args.lam), "--checkpoint")
     output_path(args.output, "--output")
     if args.scheduler:
         with executor(args.scheduler) as pool:

@@ -13,6 +13,9 @@ FAILED_PORT = 2
 # Euler sub-steps per communication step of the plants: bounded so that a mistyped value cannot
 # stall a host (10^4 sub-steps of MEDUSA's 0.1 s step are 10 us each, far finer than it needs)
 MAX_SUBSTEPS = 10000
+# steps of one run, for the master and the homing loops: about a day of the master's steps, so
+# that a mistyped stop time or step is refused instead of running for ever
+MAX_STEPS = 1e9
 
 
 @jitable
