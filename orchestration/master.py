@@ -248,10 +248,11 @@ def run(system, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=N
                     if algorithm == GAUSS_SEIDEL and name in read_after:
                         outputs[name] = _call(inst, t, inst.get_outputs)
                 row = [t] + [outputs[name][v.name] for name in order for v in instances[name].outputs]
-                bad = next((c for c, v in zip(columns[1:], row[1:]) if not math.isfinite(v)), None)
+                bad = next(((c, v) for c, v in zip(columns[1:], row[1:]) if not math.isfinite(v)), None)
                 if bad is not None:  # never a result that reads as a number
-                    component = bad.split(".")[0]
-                    raise RunError(component, t, 3, instances[component].log + [f"output {bad} is {row[columns.index(bad)]}"])
+                    column, value = bad
+                    component = column.partition(".")[0]
+                    raise RunError(component, t, 3, instances[component].log + [f"output {column} is {value}"])
                 rows.append(row)
                 if writer:
                     writer.writerow(row)
