@@ -35,8 +35,8 @@ def per_step(fn, short=1000, long=3000, repeats=3):
     return best * 1e6
 
 
-def master(algorithm):
-    system = load_system(SYSTEMS["medusa_fourier"], FMUS)
+def master(algorithm, fmus=FMUS):
+    system = load_system(SYSTEMS["medusa_fourier"], fmus)
     return lambda n: run(system, algorithm, stop_time=n * H)
 
 
@@ -44,31 +44,51 @@ def fmpy_ssp(n):
     simulate_ssp(str(SSP), stop_time=n * H, step_size=H)
 
 
-def raw_fmi(n):
-    """The FMI calls of one Gauss-Seidel step, with value references worked out beforehand."""
-    system = load_system(SYSTEMS["medusa_fourier"], FMUS)
-    plant, law, power = (Instance(system.components[name]) for name in ("Plant", "Controller", "Power"))
-    for inst in (plant, law, power):
-        inst.fmu.setupExperiment(startTime=0.0)
-        inst.fmu.enterInitializationMode()
-        inst.fmu.exitInitializationMode()
-    vr = lambda inst, names: [inst.variables[name].valueReference for name in names]  # noqa: E731
-    plant_out, law_in, law_out = vr(plant, ["x", "y", "psi", "u", "v", "r"]), vr(law, ["x", "y", "psi"]), vr(law, ["a_port", "a_starboard"])
-    plant_in, power_in, power_out = vr(plant, ["a_port", "a_starboard"]), vr(power, ["a", "u", "r"]), vr(power, ["P", "E", "I", "n"])
-    try:
-        for i in range(n):
+class RawLoop:
+    """The FMI calls of Gauss-Seidel steps, with value references worked out beforehand, on one
+    set of instances that `steps(n)` advances n steps further each call."""
+
+    def __init__(self, fmus=FMUS):
+        system = load_system(SYSTEMS["medusa_fourier"], fmus)
+        self.instances = [Instance(system.components[name]) for name in ("Plant", "Controller", "Power")]
+        for inst in self.instances:
+            inst.fmu.setupExperiment(startTime=0.0)
+            inst.fmu.enterInitializationMode()
+            inst.fmu.exitInitializationMode()
+        plant, law, power = self.instances
+        vr = lambda inst, names: [inst.variables[name].valueReference for name in names]  # noqa: E731
+        self.vrs = (vr(plant, ["x", "y", "psi", "u", "v", "r"]), vr(law, ["x", "y", "psi"]),
+                    vr(law, ["a_port", "a_starboard"]), vr(plant, ["a_port", "a_starboard"]), vr(power, ["a", "u", "r"]),
+                    vr(power, ["P", "E", "I", "n"]))
+        self.i = 0
+
+    def steps(self, n):
+        plant, law, power = (inst.fmu for inst in self.instances)
+        plant_out, law_in, law_out, plant_in, power_in, power_out = self.vrs
+        for i in range(self.i, self.i + n):
             t = i * H
-            x, y, psi, u, v, r = plant.fmu.getReal(plant_out)
-            law.fmu.setReal(law_in, [x, y, psi])
-            a_port, a_starboard = law.fmu.getReal(law_out)
-            plant.fmu.setReal(plant_in, [a_port, a_starboard])
-            power.fmu.setReal(power_in, [a_port, u, r])
-            power.fmu.getReal(power_out)
-            for inst in (plant, law, power):
-                inst.fmu.doStep(t, H)
-    finally:
-        for inst in (plant, law, power):
+            x, y, psi, u, v, r = plant.getReal(plant_out)
+            law.setReal(law_in, [x, y, psi])
+            a_port, a_starboard = law.getReal(law_out)
+            plant.setReal(plant_in, [a_port, a_starboard])
+            power.setReal(power_in, [a_port, u, r])
+            power.getReal(power_out)
+            for fmu in (plant, law, power):
+                fmu.doStep(t, H)
+        self.i += n
+
+    def close(self):
+        for inst in self.instances:
             inst.free()
+
+
+def raw_fmi(n, fmus=FMUS):
+    """n Gauss-Seidel steps of raw FMI calls on fresh instances."""
+    loop = RawLoop(fmus)
+    try:
+        loop.steps(n)
+    finally:
+        loop.close()
 
 
 def main():

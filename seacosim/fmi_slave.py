@@ -13,10 +13,16 @@ modelDescription.xml (units, ranges), and guards the FMI calls, so no wrapper re
   doStep before fmi2ExitInitializationMode or after fmi2Terminate, a non-finite time or step,
   a step size <= 0, a time before the end of the last step, the calls of initialisation out of
   order (these raise CallError, which the binary turns into fmi2Error);
-- a doStep that would leave a non-finite output, or in which the model raises, is undone (the
-  state stays that of the last good communication point) and logged: fmi2Discard for a
+- a doStep that would leave a non-finite state (an output without direct feedthrough; a
+  sampled controller's outputs at the step's start), or in which the model raises, is undone
+  (the state stays that of the last good communication point) and logged: fmi2Discard for a
   numerical failure (ValueError, ArithmeticError), fmi2Error for any other exception, never
-  fmi2Fatal; after a discarded step fmi2GetBooleanStatus(fmi2Terminated) is true;
+  fmi2Fatal; after a discarded step fmi2GetBooleanStatus(fmi2Terminated) is true; an output
+  with feedthrough is checked when it is read, with the inputs it is read at, and a
+  non-finite one is refused with fmi2Error naming it;
+- the outputs are computed once per change of the inputs or the state, and the parameter
+  NamedTuples of `values_of` once per change of their ports: a host that reads every output
+  each step pays one model evaluation;
 - `warn_once` logs a warning the first time, for conditions such as a saturated command;
 - get/set FMU state covers every port value, the attributes listed in `hidden_state`, the time
   and the mode, so a replay after a restore is bit-identical; a state names its FMU (model and
@@ -35,6 +41,7 @@ files are read through `resource(path)`, in this instance's own resources folder
 
 import json
 import math
+import operator
 import sys
 from pathlib import Path
 from typing import NamedTuple, Optional
@@ -129,6 +136,14 @@ def _unplain(value):
     return value
 
 
+def _getter(names):
+    """slave -> the tuple of its attributes `names` (operator.attrgetter, a tuple for any count)."""
+    names = tuple(names)
+    if len(names) == 1:
+        return lambda slave: (getattr(slave, names[0]),)
+    return operator.attrgetter(*names) if names else (lambda slave: ())
+
+
 def _valid_hidden(value, current):
     """Whether a restored hidden value is finite data of the current value's kind (and length)."""
     def finite(v):
@@ -174,6 +189,27 @@ class CheckedSlave(Fmi2Slave):
             self.register_variable(self._variable(port))
         self._port_of = {vr: port for vr, port in zip(self.vars, self.ports)}
         self._outputs = [port for port in self.ports if port.kind == OUTPUT]
+        # outputs of the state alone (no direct feedthrough): what a doStep leaves them is final
+        self._state_outputs = [port for port in self._outputs if not port.depends_on]
+        # what a doStep, or a sampled controller's read, may change: undone when it fails
+        self._changeable = [port.name for port in self._outputs] + list(self.hidden_state)
+        # ports hold numbers or strings (immutable); only hidden state may need a copy
+        self._output_getter = _getter([port.name for port in self._outputs])
+        self._hidden_getter = _getter(self.hidden_state)
+        # the checks of a get/set by value reference, worked out once: {kind: {vr: port}}
+        self._readable = {kind: {} for kind in _TYPES}
+        self._settable_before, self._settable_in_step = {kind: {} for kind in _TYPES}, {kind: {} for kind in _TYPES}
+        for vr, variable in self.vars.items():
+            kind, port = type(variable), self._port_of[vr]
+            self._readable[kind][vr] = port
+            if port.kind != OUTPUT:
+                self._settable_before[kind][vr] = port
+                if port.kind == INPUT or port.tunable:
+                    self._settable_in_step[kind][vr] = port
+        self._output_vrs = {vr for vr, port in self._port_of.items() if port.kind == OUTPUT}
+        self._output_values = None  # {output: value} at the present inputs and state, until one changes
+        self._values = {}  # values_of's NamedTuples, until a port of theirs is set
+        self._values_using = {}  # port name -> the NamedTuple types in _values with a field of that name
 
     def _variable(self, port):
         kind = String if port.text else Integer if port.integer else Real
@@ -209,6 +245,17 @@ class CheckedSlave(Fmi2Slave):
         else:
             self.invalid.pop(port.name, None)
             setattr(self, port.name, value)
+            self._changed(port.name)
+
+    def _changed(self, name=None):
+        """Forget what was computed from port `name` (None: from anything)."""
+        self._output_values = None
+        if name is None:
+            self._values.clear()
+            self._values_using.clear()
+        else:
+            for params_type in self._values_using.pop(name, ()):
+                self._values.pop(params_type, None)
 
     def _refuse(self, name, reason):
         self.invalid[name] = reason
@@ -239,20 +286,44 @@ class CheckedSlave(Fmi2Slave):
                             "initialisation (fmi2ExitInitializationMode); inputs and tunable parameters can")
 
     def _get(self, vrs, kind):
-        self._checked(vrs, kind)
-        with np.errstate(all="ignore"):  # a non-finite output is reported by doStep
-            if not self.sampled:
-                return [_TYPES[kind](self.vars[vr].getter()) for vr in vrs]
-            before = self._snapshot()
+        readable = self._readable[kind]
+        ports = [readable.get(vr) for vr in vrs]
+        if None in ports:
+            self._checked(vrs, kind)  # raises the CallError that names the reference
+        if self._output_vrs.isdisjoint(vrs):
+            return [_TYPES[kind](getattr(self, port.name)) for port in ports]
+        outputs = self.outputs()
+        values = [_TYPES[kind](outputs[port.name] if port.kind == OUTPUT else getattr(self, port.name)) for port in ports]
+        bad = [] if kind is String or all(map(math.isfinite, values)) else [
+            f"{port.name} = {value}" for port, value in zip(ports, values) if not math.isfinite(value)]
+        if bad:
+            raise CallError(f"the model gives a non-finite {', '.join(bad)} at t = {self.time} from finite inputs and "
+                            "state; not a result, so not returned")
+        return values
+
+    def outputs(self):
+        """{name: value} of every output at the present inputs and state, computed once until a
+        set, a step or a restore changes them. A sampled controller's read changes nothing else
+        (a warning once logged stays logged)."""
+        if self._output_values is None:
+            mark = self._mark() if self.sampled else None
             try:
-                return [_TYPES[kind](self.vars[vr].getter()) for vr in vrs]
-            finally:  # reading leaves the state as it was (a warning once logged stays logged)
-                self._restore(before, keep_warned=True)
+                with np.errstate(all="ignore"):  # a non-finite output is refused below, through the log
+                    values = {port.name: self.output(port.name) for port in self._outputs}
+            finally:
+                if mark is not None:
+                    self._undo(mark, keep_warned=True)
+            self._output_values = values
+        return self._output_values
 
     def _put(self, vrs, values, kind):
-        self._checked(vrs, kind, setting=True)
-        for vr, value in zip(vrs, values):
-            self.vars[vr].setter(value)
+        settable = {} if self.mode == TERMINATED else (
+            self._settable_in_step if self.mode == STEP else self._settable_before)[kind]
+        ports = [settable.get(vr) for vr in vrs]
+        if None in ports:
+            self._checked(vrs, kind, setting=True)  # raises the CallError that says why
+        for port, value in zip(ports, values):  # every reference checked before anything is set
+            self._set(port, value)
 
     def get_real(self, vrs):
         return self._get(vrs, Real)
@@ -292,8 +363,14 @@ class CheckedSlave(Fmi2Slave):
         return getattr(self, name)
 
     def values_of(self, params_type):
-        """A parameter NamedTuple filled from the ports of the same names (its fields)."""
-        return params_type(*(getattr(self, name) for name in params_type._fields))
+        """A parameter NamedTuple filled from the ports of the same names (its fields), built once
+        until one of those ports is set."""
+        values = self._values.get(params_type)
+        if values is None:
+            values = self._values[params_type] = params_type(*(getattr(self, name) for name in params_type._fields))
+            for name in params_type._fields:
+                self._values_using.setdefault(name, set()).add(params_type)
+        return values
 
     def warn_once(self, key, message):
         if key not in self.warned:
@@ -312,6 +389,7 @@ class CheckedSlave(Fmi2Slave):
             raise CallError(f"fmi2SetupExperiment: start time {start_time} must be finite and stop time {stop_time} "
                             "not before it")
         self.time = float(start_time)
+        self._changed()
 
     def enter_initialization_mode(self):
         self._require(INSTANTIATED, "fmi2EnterInitializationMode")
@@ -322,6 +400,7 @@ class CheckedSlave(Fmi2Slave):
         # run with a pending bad value too (it kept its last good one): the next doStep is refused
         # anyway, and a fixed parameter cannot be set again after this point
         self.initialize()
+        self._changed()
         self.mode = STEP
 
     def initialize(self):
@@ -357,7 +436,7 @@ class CheckedSlave(Fmi2Slave):
             self.log(f"doStep at t = {current_time} refused: " + "; ".join(self.invalid.values()), Fmi2Status.error)
             self.discarded = True
             return False
-        before = self._snapshot()
+        mark = self._mark()
         try:
             with np.errstate(all="ignore"):  # a bad value is reported below, through the FMI log
                 self.time = current_time
@@ -365,22 +444,25 @@ class CheckedSlave(Fmi2Slave):
                 values = {port.name: self.output(port.name) for port in self._outputs} if self.sampled else None
                 self.advance(current_time, step_size)
                 self.time = current_time + step_size
-                if values is None:
-                    values = {port.name: self.output(port.name) for port in self._outputs}
-            bad = [name for name, value in values.items() if not math.isfinite(value)]
-            if bad:
+                self._output_values = None  # the step changed the state (parameters it leaves alone)
+                if values is None:  # the outputs with feedthrough wait for the inputs of t + h
+                    values = {port.name: self.output(port.name) for port in self._state_outputs}
+            if not all(map(math.isfinite, values.values())):
+                bad = [name for name, value in values.items() if not math.isfinite(value)]
                 raise ValueError(f"non-finite {', '.join(bad)} (step size {step_size} too large?)")
+            if not self.sampled and len(values) == len(self._outputs):
+                self._output_values = values  # for the reads of the next communication point
         except (ValueError, ArithmeticError) as error:  # numerical: a master may retry with a shorter step
-            self._restore(before)  # the state stays that of the last good communication point
+            self._undo(mark)  # the state stays that of the last good communication point
             self.log(f"doStep at t = {current_time} failed and was undone: {error}", Fmi2Status.error)
             self.discarded = True
             return False
         except Exception as error:  # a fault of the model: fmi2Error, the state undone all the same
-            self._restore(before)
+            self._undo(mark)
             raise CallError(f"doStep at t = {current_time} failed and was undone: {type(error).__name__}: "
                             f"{error}") from error
         except BaseException:  # SystemExit, KeyboardInterrupt: undone too, and passed on (fmi2Error)
-            self._restore(before)
+            self._undo(mark)
             raise
         self.discarded = False
         return True
@@ -401,13 +483,27 @@ class CheckedSlave(Fmi2Slave):
         state.update(time=self.time, mode=self.mode, warned=list(self.warned))
         return state
 
-    def _restore(self, state, keep_warned=False):
+    def _restore(self, state):
         for name, value in state.items():
-            if name == "warned":
-                if not keep_warned:  # a key given as a tuple comes back from JSON as a list
-                    self.warned = [tuple(key) if isinstance(key, list) else key for key in value]
+            if name == "warned":  # a key given as a tuple comes back from JSON as a list
+                self.warned = [tuple(key) if isinstance(key, list) else key for key in value]
             else:
                 setattr(self, name, _copy(value))
+        self._changed()
+
+    def _mark(self):
+        """What a doStep or a sampled read may change (outputs, hidden state, the time, the
+        warnings logged: inputs and parameters it leaves alone), to undo it."""
+        values = self._output_getter(self) + tuple(map(_copy, self._hidden_getter(self)))
+        return values, self.time, len(self.warned)
+
+    def _undo(self, mark, keep_warned=False):
+        values, self.time, warned = mark
+        for name, value in zip(self._changeable, values):
+            setattr(self, name, value)
+        if not keep_warned:  # warnings are only ever appended
+            del self.warned[warned:]
+        self._changed()
 
     def _build(self):
         return type(self).__module__.partition(".")[0]

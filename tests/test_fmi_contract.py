@@ -504,3 +504,55 @@ def test_fmpy_simulate_fmu_stops_at_a_refused_step_instead_of_retrying_it_for_ev
     assert done.returncode == 0, done.stderr[-2000:]
     assert json.loads(done.stdout.strip().splitlines()[-1]) == [0.0, 0.0]  # the start, then where it stopped
     assert done.stdout.count("doStep at t = 0.0 refused: m_u = -1.0 is outside") == 1
+
+
+# ---- outputs are computed once per change: a read never gives a value of earlier inputs ----
+
+def test_reads_follow_every_set_step_tunable_change_and_restore_exactly(fmus):
+    """The slave keeps its outputs and parameter tuples until something they depend on changes;
+    here every read is compared with the model run by hand on the same values, bit for bit."""
+    from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
+    plant = started(fmus["MedusaPlant"], "cached_plant")
+    vrs = {v.name: v.valueReference for v in plant.model.modelVariables}
+    pose = ["x", "y", "psi", "u", "v", "r"]
+    state, params, failed = (70.26, 70.26, 5.14, 0.0, 0.0, 0.0), MedusaParams(), 1
+    for i in range(30):
+        a_port, a_starboard = 20.0 + i, 35.0 - i
+        plant.fmu.getReal([vrs[n] for n in pose])  # a read before the set must not stick
+        plant.fmu.setReal([vrs["a_port"], vrs["a_starboard"]], [a_port, a_starboard])
+        if i == 10:  # the tunable failed thruster, changed mid-run, acts from this step on
+            failed = 0
+            plant.fmu.setInteger([vrs["failed_thruster"]], [failed])
+        if i == 20:
+            saved = plant.fmu.getFMUstate()
+            saved_state = state
+        state = tuple(map(float, step(state, a_port, a_starboard, i * 0.1, 0.1, PlantConditions(1, failed, 0.0), params)))
+        plant.fmu.doStep(i * 0.1, 0.1)
+        assert tuple(plant.fmu.getReal([vrs[n] for n in pose])) == state
+    plant.fmu.setFMUstate(saved)
+    assert tuple(plant.fmu.getReal([vrs[n] for n in pose])) == saved_state
+    plant.fmu.freeFMUstate(saved)
+    plant.free()
+
+    from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, thruster_power
+    power = started(fmus["ThrusterPower"], "cached_power")
+    vrs = {v.name: v.valueReference for v in power.model.modelVariables}
+    params = PowerParams()
+    for a, u, r in [(30.0, 0.6, 0.05), (30.0, 0.6, 0.05), (-12.0, 0.2, -0.1), (55.0, 0.9, 0.0)]:
+        power.fmu.setReal([vrs["a"], vrs["u"], vrs["r"]], [a, u, r])
+        expected = params.P_p + thruster_power(a, u, r, params.l_y, params, blade_angle_terms(params))
+        assert power.fmu.getReal([vrs["P"]]) == [float(expected)]
+    power.free()
+
+
+def test_a_non_finite_feedthrough_output_is_refused_when_read(fmus, monkeypatch):
+    """P depends on the inputs it is read with, so it is checked at the read; E, the state, at doStep."""
+    power = started(fmus["ThrusterPower"], "nan_power")
+    vrs = {v.name: v.valueReference for v in power.model.modelVariables}
+    module = fmu_module(power, "fmus.thruster_power.fmu")
+    monkeypatch.setattr(module, "thruster_power", lambda *args: math.nan)
+    power.fmu.setReal([vrs["a"]], [30.0])
+    refused(power, lambda: power.fmu.getReal([vrs["P"]]), "P = nan", "not returned")
+    refused(power, lambda: power.fmu.doStep(0.0, 0.1), "failed and was undone", "non-finite E", status=DISCARD)
+    assert power.fmu.getReal([vrs["E"], vrs["n"]])[0] == 0.0  # a state output is still read, unchanged
+    power.free()
