@@ -177,3 +177,26 @@ def test_compiled_problem_equals_the_numpy_model(reading, objective_tol, monkeyp
     for (b, r, start), fast in zip(problems, solved):
         slow = solve(b, r, start, p)
         assert fast.V_g == pytest.approx(slow.V_g, abs=objective_tol) and fast.feasible == slow.feasible
+
+
+def test_nlopt_c_runs_the_compiled_callbacks_and_reports_a_failure_by_its_code():
+    """The C driver: NLopt's own result code comes back (negative: failed), and a seeded ISRES
+    is repeatable, as through the Python binding."""
+    import nlopt
+
+    from seacosim import nlopt_c
+    from seacosim.controllers.tortuga_steering import online
+
+    kernel, p = online._compiled(), TortugaParams(direction_tol=0.0)
+    data = np.zeros(kernel.DATA_SIZE)
+    x, y, theta, phi = online.geometry(p)
+    data[:kernel.COUNT] = np.concatenate([[0.3, 0.5, online.GRADIENT_STEP], x, y, theta.ravel(), phi, np.array(p, float)])
+    start = lut.lookup(lut.load(), 0.3, 0.5)
+    args = (kernel.objective.address, kernel.constraints.address, online.TOLERANCES / 10, data)
+    alpha = start.copy()
+    assert nlopt_c.minimise(nlopt.LN_COBYLA, alpha, *args, np.full(4, -4.0), np.full(4, 4.0), 1e-7, 2000) > 0
+    assert data[kernel.COUNT] > 10 and np.all(data[kernel.LAST_C:kernel.LAST_C + 5] <= online.TOLERANCES)
+    # lower bounds above the upper ones: NLOPT_INVALID_ARGS (-2), and solve would keep its start
+    assert nlopt_c.minimise(nlopt.LN_COBYLA, start.copy(), *args, np.full(4, 4.0), np.full(4, -4.0), 1e-7, 2000) == -2
+    first, again = (solve(0.3, 0.5, start, p, "isres", maxeval=3000, seed=7) for _ in range(2))
+    assert np.array_equal(first.alpha, again.alpha) and first.evaluations == again.evaluations == 3000

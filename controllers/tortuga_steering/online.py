@@ -5,14 +5,16 @@ Every solver's answer is checked with the model (`within_tolerances`); `solve` n
 feasible V_g than its start: if the solver ends infeasible or lower, the start is returned and
 the result says so.
 
-Where numba is installed, the problem is evaluated by compiled code (`online_kernel.py`: about
-1 us instead of 50 us of numpy on four angles), built from the model's own functions, and
-SLSQP's gradients are central differences of it; without numba, numpy and the model's
-analytic gradients.
+Where numba is installed, the problem is compiled (`online_kernel.py`, from the model's own
+functions: about 0.7 us per evaluation against 50 us of numpy on four angles) into C callbacks
+that NLopt's C library calls directly (`nlopt_c`), so a solve makes no call back into Python;
+SLSQP's gradients are central differences of it. Without numba: NLopt's Python binding on the
+numpy problem and the model's analytic gradients. The compiled problem equals the numpy one to
+rounding, where a solver's path may part (bench_tortuga counts how often).
 """
 
 import time
-from functools import lru_cache
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import NamedTuple
 
@@ -34,6 +36,7 @@ from ...fmus.tortuga_allocation.model import (
     velocity_gains,
     wrap,
 )
+from ... import nlopt_c
 from ...jit import cached_kernel_module, jitable, numba_enabled, source_files
 
 ALGORITHMS = {"cobyla": nlopt.LN_COBYLA, "slsqp": nlopt.LD_SLSQP, "isres": nlopt.GN_ISRES}
@@ -82,9 +85,12 @@ def _compiled():
         numba = numba_enabled()
     except ImportError:  # an FMU host without numba: numpy
         return None
-    return cached_kernel_module(Path(__file__).with_name("online_kernel.py"), "online",
-                                {"numba": numba, "np": np, "problem": problem, "attenuations_of": attenuations_of},
-                                source_files(problem, wrap))
+    from numba.np.unsafe.ndarray import to_fixed_tuple
+
+    namespace = {"numba": numba, "np": np, "problem": problem, "attenuations_of": attenuations_of,
+                 "TortugaParams": TortugaParams, "N_PARAMS": len(TortugaParams._fields), "to_fixed_tuple": to_fixed_tuple}
+    return cached_kernel_module(Path(__file__).with_name("online_kernel.py"), "online", namespace,
+                                source_files(problem, wrap, TortugaParams))
 
 
 def evaluate(alpha, beta, rho_min, p):
@@ -129,7 +135,44 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
     start = beta + wrap(np.asarray(start, dtype=float) - beta)  # the branch of each angle nearest beta_d
     grid, p = p, p._replace(direction_tol=0.0)
     t0 = time.perf_counter()
-    opt = nlopt.opt(ALGORITHMS[algorithm], start.size)
+    lower = beta - SEARCH_HALF_WIDTH - np.pi * (algorithm != "isres")
+    upper = beta + SEARCH_HALF_WIDTH + np.pi * (algorithm != "isres")
+    # ISRES searches the LUT's box, beta_d +- 60 deg, which a LUT entry of a neighbouring
+    # beta_d may leave: NLopt refuses a start outside its bounds
+    settings = dict(lower=lower, upper=upper, xtol=xtol, maxeval=maxeval, maxtime=maxtime,
+                    population=300 if algorithm == "isres" else None, seed=seed if algorithm == "isres" else None)
+    kernel = _compiled()
+    run = partial(_optimise_compiled, kernel) if kernel is not None else _optimise_python
+    alpha, count = run(ALGORITHMS[algorithm], np.clip(start, lower, upper), beta, rho_min, p, **settings)
+    if alpha is None:  # NLopt failed (round-off limited, say): the start stands
+        alpha = start
+    v_g, ok = within_tolerances(alpha, beta, rho_min, p)
+    v0, ok0 = within_tolerances(start, beta, rho_min, grid)
+    if (not ok and ok0) or (ok and ok0 and v_g < v0):
+        return Solution(start, float(v0), bool(ok0), False, count, time.perf_counter() - t0)
+    return Solution(alpha, float(v_g), bool(ok), bool(ok), count, time.perf_counter() - t0)
+
+
+def _optimise_compiled(kernel, algorithm, start, beta, rho_min, p, lower, upper, xtol, maxeval, maxtime, population,
+                       seed):
+    """(alpha, evaluations) of NLopt's C library on the kernel's C callbacks; alpha None on failure."""
+    data = np.zeros(kernel.DATA_SIZE)
+    x, y, theta, phi = geometry(p)
+    data[:kernel.COUNT] = np.concatenate([[beta, rho_min, GRADIENT_STEP], x, y, theta.ravel(), phi, np.array(p, float)])
+    gradient = algorithm == nlopt.LD_SLSQP
+    objective = kernel.objective_with_gradient if gradient else kernel.objective
+    constraints = kernel.constraints_with_gradient if gradient else kernel.constraints
+    alpha = np.array(start, dtype=float)
+    code = nlopt_c.minimise(algorithm, alpha, objective.address, constraints.address, TOLERANCES / 10, data,
+                            np.full(alpha.size, lower, dtype=float), np.full(alpha.size, upper, dtype=float), xtol,
+                            maxeval, maxtime, population, seed)
+    return (alpha if code > 0 else None), int(data[kernel.COUNT])
+
+
+def _optimise_python(algorithm, start, beta, rho_min, p, lower, upper, xtol, maxeval, maxtime, population,
+                     seed):
+    """(alpha, evaluations) of NLopt's Python binding on the numpy problem; alpha None on failure."""
+    opt = nlopt.opt(algorithm, start.size)
     count = [0]
     last = {}
 
@@ -153,25 +196,16 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
 
     opt.set_min_objective(f)
     opt.add_inequality_mconstraint(g, list(TOLERANCES / 10))
-    lower = beta - SEARCH_HALF_WIDTH - np.pi * (algorithm != "isres")
-    upper = beta + SEARCH_HALF_WIDTH + np.pi * (algorithm != "isres")
     opt.set_lower_bounds(lower)
     opt.set_upper_bounds(upper)
     opt.set_xtol_abs(xtol)
     opt.set_maxeval(maxeval)
     if maxtime:
         opt.set_maxtime(maxtime)
-    if algorithm == "isres":
+    if population:
         nlopt.srand(seed)
-        opt.set_population(300)
+        opt.set_population(population)
     try:
-        # ISRES searches the LUT's box, beta_d +- 60 deg, which a LUT entry of a neighbouring
-        # beta_d may leave: NLopt refuses a start outside its bounds
-        alpha = opt.optimize(np.clip(start, lower, upper))
+        return opt.optimize(start), count[0]
     except (nlopt.RoundoffLimited, RuntimeError, ValueError):
-        alpha = start
-    v_g, ok = within_tolerances(alpha, beta, rho_min, p)
-    v0, ok0 = within_tolerances(start, beta, rho_min, grid)
-    if (not ok and ok0) or (ok and ok0 and v_g < v0):
-        return Solution(start, float(v0), bool(ok0), False, count[0], time.perf_counter() - t0)
-    return Solution(alpha, float(v_g), bool(ok), bool(ok), count[0], time.perf_counter() - t0)
+        return None, count[0]

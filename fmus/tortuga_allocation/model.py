@@ -119,10 +119,18 @@ def configuration_matrix(alpha, p):
     return np.stack([c, s, x * s - y * c], axis=-2)
 
 
+# The sums over the thrusters below run thruster by thruster on alpha[..., i]: numpy vectorises
+# each term over a grid of configurations, and compiled code on one configuration (the online
+# solver) makes no temporary arrays. Term by term from 0, as np.sum adds four numbers.
+
 @jitable
 def velocity_gains(alpha, at, p):
     """G_x = sum At_i cos(alpha_i) / D_u, G_y = sum At_i sin(alpha_i) / D_v (section 3.2.1)."""
-    return np.sum(at * np.cos(alpha), axis=-1) / p.D_u, np.sum(at * np.sin(alpha), axis=-1) / p.D_v
+    s_x = s_y = 0.0
+    for i in range(N_THRUSTERS):
+        s_x = s_x + at[..., i] * np.cos(alpha[..., i])
+        s_y = s_y + at[..., i] * np.sin(alpha[..., i])
+    return s_x / p.D_u, s_y / p.D_v
 
 
 @jitable
@@ -146,7 +154,10 @@ def torque(alpha, at, p):
 @jitable
 def torque_at(alpha, at, x, y, p):
     """`torque` with the thruster positions given (x, y = `positions(p)`)."""
-    return p.f_max * np.sum(at * (x * np.sin(alpha) - y * np.cos(alpha)), axis=-1)
+    moment = 0.0
+    for i in range(N_THRUSTERS):
+        moment = moment + at[..., i] * (x[i] * np.sin(alpha[..., i]) - y[i] * np.cos(alpha[..., i]))
+    return p.f_max * moment
 
 
 @jitable
@@ -162,17 +173,22 @@ def manoeuvrability(alpha, at, beta, p):
     """
     c, s = np.cos(beta), np.sin(beta)
     if p.rho_reading:  # eq. 9 as printed (1) or with '-' for its '+' (2)
-        Gl_x = np.sum(np.abs(at * np.sin(alpha)), axis=-1) / p.D_u
-        Gl_y = np.sum(np.abs(at * np.cos(alpha)), axis=-1) / p.D_v
+        Gl_x = Gl_y = 0.0
+        for i in range(N_THRUSTERS):
+            Gl_x = Gl_x + np.abs(at[..., i] * np.sin(alpha[..., i]))
+            Gl_y = Gl_y + np.abs(at[..., i] * np.cos(alpha[..., i]))
+        Gl_x, Gl_y = Gl_x / p.D_u, Gl_y / p.D_v
         sign = 1.0 if p.rho_reading == 1 else -1.0
         G_x, G_y = velocity_gains(alpha, at, p)
         # |cos|, |sin|: as printed on Table 1's beta_d in [0, 90] deg, and mirror-symmetric beyond
         return np.abs(Gl_x * np.abs(c) + sign * Gl_y * np.abs(s)) / velocity_gain(G_x, G_y, beta)
     D_l = 1.0 / (c * c / p.D_u + s * s / p.D_v)
     D_t = 1.0 / (s * s / p.D_u + c * c / p.D_v)
-    across = np.sum(np.abs(at * np.sin(alpha - beta)), axis=-1) / D_t
-    along = np.sum(at * np.cos(alpha - beta), axis=-1) / D_l
-    return across / along
+    across = along = 0.0
+    for i in range(N_THRUSTERS):
+        across = across + np.abs(at[..., i] * np.sin(alpha[..., i] - beta))
+        along = along + at[..., i] * np.cos(alpha[..., i] - beta)
+    return (across / D_t) / (along / D_l)
 
 
 def feasible(alpha, beta, rho_min, p):
