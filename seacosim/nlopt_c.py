@@ -36,6 +36,15 @@ def library():
     return lib
 
 
+def available():
+    """Whether the installed nlopt exports its C API (a build without it: the Python binding)."""
+    try:
+        library()
+    except (OSError, AttributeError, ImportError):
+        return False
+    return True
+
+
 def minimise(algorithm, x, objective, constraints, tolerances, data, lower, upper, xtol, maxeval, maxtime=None,
              population=None, seed=None):
     """Minimise the C function `objective` (an nlopt_func's address) subject to the vector

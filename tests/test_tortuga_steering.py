@@ -200,3 +200,15 @@ def test_nlopt_c_runs_the_compiled_callbacks_and_reports_a_failure_by_its_code()
     assert nlopt_c.minimise(nlopt.LN_COBYLA, start.copy(), *args, np.full(4, 4.0), np.full(4, -4.0), 1e-7, 2000) == -2
     first, again = (solve(0.3, 0.5, start, p, "isres", maxeval=3000, seed=7) for _ in range(2))
     assert np.array_equal(first.alpha, again.alpha) and first.evaluations == again.evaluations == 3000
+
+
+def test_without_nlopts_c_api_the_python_binding_solves_the_compiled_problem_alike(monkeypatch):
+    from seacosim import nlopt_c
+
+    table, p = lut.load(), TortugaParams()
+    problems = [(0.3, 0.5), (-2.0, 0.9)]
+    through_c = [solve(b, r, lut.lookup(table, b, r), p) for b, r in problems]
+    monkeypatch.setattr(nlopt_c, "available", lambda: False)
+    through_python = [solve(b, r, lut.lookup(table, b, r), p) for b, r in problems]
+    for fast, slow in zip(through_c, through_python):
+        assert fast.V_g == slow.V_g and fast.evaluations == slow.evaluations

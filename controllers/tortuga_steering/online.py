@@ -142,7 +142,7 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
     settings = dict(lower=lower, upper=upper, xtol=xtol, maxeval=maxeval, maxtime=maxtime,
                     population=300 if algorithm == "isres" else None, seed=seed if algorithm == "isres" else None)
     kernel = _compiled()
-    run = partial(_optimise_compiled, kernel) if kernel is not None else _optimise_python
+    run = partial(_optimise_compiled, kernel) if kernel is not None and nlopt_c.available() else _optimise_python
     alpha, count = run(ALGORITHMS[algorithm], np.clip(start, lower, upper), beta, rho_min, p, **settings)
     if alpha is None:  # NLopt failed (round-off limited, say): the start stands
         alpha = start
@@ -171,7 +171,8 @@ def _optimise_compiled(kernel, algorithm, start, beta, rho_min, p, lower, upper,
 
 def _optimise_python(algorithm, start, beta, rho_min, p, lower, upper, xtol, maxeval, maxtime, population,
                      seed):
-    """(alpha, evaluations) of NLopt's Python binding on the numpy problem; alpha None on failure."""
+    """(alpha, evaluations) of NLopt's Python binding on `evaluate` (compiled where numba is,
+    else numpy); alpha None on failure."""
     opt = nlopt.opt(algorithm, start.size)
     count = [0]
     last = {}
