@@ -40,3 +40,23 @@ def test_mpc_fmu_replans_every_10_s_and_holds_1_s_samples(fmu_dir):
     assert np.allclose(changes, np.round(changes), atol=1e-9)  # only at whole seconds
     d = np.hypot(data[:, columns.index("Plant.x")], data[:, columns.index("Plant.y")])
     assert d[-1] < d[0] - 2.0  # heading home (the vehicle makes about 7 cm/s)
+
+
+def test_the_gradient_from_the_nominal_prefix_is_central_differences_of_whole_runs_bit_for_bit():
+    """The compiled gradient starts each perturbed pair at sample k from the nominal run's state
+    and sums there; run from sample 0 instead, every pair gives the same numbers."""
+    from seacosim.controllers.mpc_homing import model
+
+    rng = np.random.default_rng(3)
+    plant, power = MedusaParams(), PowerParams()
+    for lam, failed in ((0.05, 1), (0.5, 2), (0.95, 1)):
+        settings = MpcSettings(lam=lam, failed_thruster=failed)
+        state = np.array(CHI0W) + rng.normal(0.0, 1.0, 6) * (10.0, 10.0, 1.0, 0.1, 0.01, 0.01)
+        commands = rng.uniform(-70.0, 70.0, 60)  # some beyond the bounds: saturated
+        whole = np.empty(60)
+        for k in range(60):
+            up, down = commands.copy(), commands.copy()
+            up[k] += 1e-4
+            down[k] -= 1e-4
+            whole[k] = (model._COST(state, up, settings, plant, power) - model._COST(state, down, settings, plant, power)) / 2e-4
+        assert np.array_equal(model._GRADIENT(state, commands, settings, plant, power, 1e-4), whole)

@@ -30,21 +30,21 @@ class MpcSettings(NamedTuple):
 
 
 @jitable
-def _window_cost(state, commands, settings, plant, power):
-    """(1 - lambda) ISE + lambda E of the working thruster driven by `commands` over the window.
+def _window_samples(s0, ise0, energy0, commands, first, last, settings, plant, power):
+    """The prediction (eqs. 18-21 on the window) over samples first .. last - 1: the state (a
+    6-tuple) and the sums ISE and E at sample `last`, from their values s0, ise0, energy0 at
+    sample `first`.
 
     commands[k] is the command of sample k: a number, or a row of m commands for m sequences at
-    once (numpy, no numba), which gives m costs."""
+    once (numpy, no numba), which gives m states and sums."""
     angles = blade_angle_terms(power)
     failed = settings.failed_thruster
     conditions = PlantConditions(1, failed, 0.0, 0.0, 0.0)
     dT = settings.dT
     alive_p = 1.0 * (failed != FAILED_PORT)
     alive_s = 1.0 * (failed != FAILED_STARBOARD)
-    ise = 0.0
-    energy = 0.0
-    s = (state[0], state[1], state[2], state[3], state[4], state[5])
-    for k in range(commands.shape[0]):
+    s, ise, energy = s0, ise0, energy0  # not the parameters themselves: numba inlines this function
+    for k in range(first, last):
         a = saturate(commands[k], plant.a_min, plant.a_max)
         a_p = a * alive_p
         a_s = a * alive_s
@@ -54,7 +54,22 @@ def _window_cost(state, commands, settings, plant, power):
             ise += (dx * dx + dy * dy) * dT
             energy += vehicle_power(a_p, a_s, s[3], s[5], alive_p, alive_s, power, angles) * dT
             s = step(s, a_p, a_s, 0.0, dT, conditions, plant)
-    return (1.0 - settings.lam) * ise + settings.lam * energy
+    return s, ise, energy
+
+
+@jitable
+def _window_objective(ise, energy, lam):
+    """(1 - lambda) ISE + lambda E."""
+    return (1.0 - lam) * ise + lam * energy
+
+
+@jitable
+def _window_cost(state, commands, settings, plant, power):
+    """The objective of the working thruster driven by `commands` over the window (one cost, or
+    m for m sequences in numpy)."""
+    s = (state[0], state[1], state[2], state[3], state[4], state[5])
+    _, ise, energy = _window_samples(s, 0.0, 0.0, commands, 0, commands.shape[0], settings, plant, power)
+    return _window_objective(ise, energy, settings.lam)
 
 
 def _numpy_gradient(state, commands, settings, plant, power, h):
@@ -74,7 +89,8 @@ def _compiled():
         return _window_cost, _numpy_gradient
     # the files whose functions the prediction inlines: a change to any is a new cache entry
     kernel = cached_kernel_module(Path(__file__).with_name("prediction_kernel.py"), "mpc",
-                                  {"numba": numba, "np": np, "window_cost": _window_cost},
+                                  {"numba": numba, "np": np, "window_cost": _window_cost,
+                                   "window_samples": _window_samples, "window_objective": _window_objective},
                                   source_files(_window_cost, step, vehicle_power, saturate))
     return kernel.cost, kernel.gradient
 
