@@ -15,7 +15,8 @@ numba = numba_enabled()
 import numpy as np  # noqa: E402
 
 from seacosim.controllers.fourier_homing.coefficients import theta_for_lambda  # noqa: E402
-from seacosim.orchestration.homing.design import GASettings, j_max, optimise, sample_initial_conditions  # noqa: E402
+from seacosim.orchestration.homing.design import (  # noqa: E402
+    LOWER, UPPER, GASettings, j_max, optimise, sample_initial_conditions)
 from seacosim.controllers.mpc_homing import model as mpc  # noqa: E402
 from seacosim.controllers.mpc_homing.model import MpcSettings, plan, shifted  # noqa: E402
 from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step  # noqa: E402
@@ -28,11 +29,22 @@ def main():
     stamps = []
     optimise(settings, seed_theta=theta_for_lambda(0.5), progress=lambda _: stamps.append(time.perf_counter()))
     per_generation = (stamps[-1] - stamps[0]) / (len(stamps) - 1) if len(stamps) > 1 else stamps[0] - t0
+    # the same amount of evaluation alone, side by side: what the GA adds to the batch engine
+    # (a population drawn as the GA's first one is: the cost of a step varies some 10 % with theta)
+    thetas = LOWER + (UPPER - LOWER) * np.random.default_rng(1).random((200, len(LOWER)))
+    ics = sample_initial_conditions(100, settings.ic_seed)
+    alone = []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        j_max(thetas, 0.5, ics)
+        alone.append(time.perf_counter() - t0)
+    steps = 200 * 100 * 16001
     print(f"machine: {describe()}; numba {numba.__version__}, {numba.get_num_threads()} threads, "
           f"SVML {'on' if numba.config.USING_SVML else 'off'}")
     print(f"GA generation, 200 x 100 closed loops of 16000 steps: {per_generation:.2f} s "
-          f"({200 * 100 * 16000 / per_generation:.3g} trajectory-steps/s); 1000 generations: "
-          f"{1000 * per_generation / 3600:.2f} h (target: at most 3 s per generation)")
+          f"({steps / per_generation:.3g} trajectory-steps/s); the same J_max evaluation alone: {min(alone):.2f} s "
+          f"({steps / min(alone):.3g}/s), the GA's share {per_generation / min(alone):.2f}x; 1000 generations: "
+          f"{1000 * per_generation / 3600:.2f} h (target: at most 2 s per generation)")
     settings, state, commands, times = MpcSettings(lam=0.05), (70.26, 70.26, 5.14, 0.0, 0.0, 0.0), None, []
     plan(state, settings)  # compile
     for _ in range(8):  # 80 s of receding horizon
