@@ -63,3 +63,17 @@ def test_recorded_trajectory_is_consistent(chi0w, table_b8):
     assert costs[1] == pytest.approx(np.sum(traj[:-1, 9]) * 0.1, rel=1e-12)
     assert costs[0] == pytest.approx(np.sum(traj[:-1, 1] ** 2 + traj[:-1, 2] ** 2) * 0.1, rel=1e-12)
     assert traj[-1, 10] == pytest.approx(costs[1], rel=1e-12)
+
+
+@pytest.mark.parametrize("setup, plant", [(HomingSetup(dT=5.0, n_steps=320), MedusaParams()),
+                                          (HomingSetup(n_steps=2000), MedusaParams(K=10.0))])
+def test_a_diverging_run_ends_in_nan_costs_as_on_the_reference_path(setup, plant, chi0w):
+    """The kernel is compiled with every fast-math flag (no NaN or inf assumed, for SVML's faster
+    sin/cos); a run that diverges (Euler at 5 s, a thrust 2800 times the paper's) must still end in
+    NaN costs, never in finite numbers that read as a result."""
+    coeffs = law_coefficients("fourier", 0.5)
+    batch = simulate_batch("fourier", chi0w, coeffs, setup, plant)[0]
+    with np.errstate(all="ignore"):  # the plain path overflows on the way, as it should
+        reference, _ = simulate_one("fourier", chi0w, coeffs, setup, plant, record=False)
+    assert not np.isfinite(reference[0]) and not np.isfinite(reference[1])
+    assert np.isnan(batch[0]) and np.isnan(batch[1])

@@ -14,7 +14,13 @@ block: they hold no loop of unknown length).
 # ruff: noqa: F821  (the globals above are bound before this file runs)
 
 
-@numba.njit(error_model="numpy", fastmath={"arcp", "contract"}, cache=True)
+# fastmath=True: with every fast-math flag (and only then) LLVM calls SVML's low-accuracy sin and
+# cos, which take half the time of the high-accuracy ones (perf: 14 % of the engine's samples
+# before); with reassociation the engine ran at a median 1.7e8 trajectory-steps/s against 1.24e8
+# strict, in paired runs. Over 6000 trajectories J_ISE moved by at most 7.3e-13 relative, J_E by
+# 5e-15, reach indices not at all. nnan/ninf promise no NaN or inf: the inputs are checked
+# finite before the call, and a diverging run still ends in NaN costs (a test).
+@numba.njit(error_model="numpy", fastmath=True, cache=True)
 def run_block(ic, coeffs, setup, plant, power, out):
     """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
     setup = HomingSetup(*(setup[:4] + (substeps,) + setup[5:]))

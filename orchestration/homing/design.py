@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ...controllers.fourier_homing.model import N_COEFFICIENTS
 from .batch import simulate_batch
@@ -94,6 +95,13 @@ def optimise(settings, seed_theta=None, checkpoint=None, map_fn=map, progress=pr
     that has reached it (or has converged) gives its result without evaluating anything.
     ValueError, naming the file, for a checkpoint that is not one of this run.
     """
+    # pymoo's numpy work wakes OpenBLAS's threads, which then spin on the cores the batch engine's
+    # threads need: one BLAS thread during the run (a generation took 2.52 s against 1.78 s)
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _optimise(settings, seed_theta, checkpoint, map_fn, progress, setup)
+
+
+def _optimise(settings, seed_theta, checkpoint, map_fn, progress, setup):
     ics = sample_initial_conditions(settings.n_ics, settings.ic_seed)
     run = _load(checkpoint, settings, seed_theta) or _start(settings, seed_theta, ics, setup, map_fn)
     algorithm, history = run.algorithm, run.history
