@@ -293,7 +293,8 @@ class CheckedSlave(Fmi2Slave):
         if self._output_vrs.isdisjoint(vrs):
             return [_TYPES[kind](getattr(self, port.name)) for port in ports]
         outputs = self.outputs()
-        values = [_TYPES[kind](outputs[port.name] if port.kind == OUTPUT else getattr(self, port.name)) for port in ports]
+        values = [_TYPES[kind](outputs[port.name] if port.kind == OUTPUT else getattr(self, port.name))
+                  for port in ports]
         bad = [] if kind is String or all(map(math.isfinite, values)) else [
             f"{port.name} = {value}" for port, value in zip(ports, values) if not math.isfinite(value)]
         if bad:

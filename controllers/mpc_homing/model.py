@@ -2,8 +2,10 @@
 (1 - lambda) ISE + lambda E over the window (eqs. 19-21 on the window), command bounds
 [a_min, a_max]; the first 10 s of the optimal sequence are applied, then the problem is solved
 again. The prediction is the project's own plant and power model (`fmus/medusa_plant/model.py`,
-`fmus/thruster_power/model.py`), compiled by numba as in the batch engine where numba is installed (plain numpy otherwise); the optimiser is
-scipy's L-BFGS-B with box bounds, its gradient by central differences computed in parallel.
+`fmus/thruster_power/model.py`), compiled by numba as in the batch engine where numba is
+installed (plain numpy otherwise); the optimiser is scipy's L-BFGS-B with box bounds, its
+gradient by central differences, each pair run from the nominal run's state at its sample
+(`prediction_kernel.gradient`).
 """
 
 from pathlib import Path
@@ -81,8 +83,8 @@ def _numpy_gradient(state, commands, settings, plant, power, h):
 
 
 def _compiled():
-    """(cost, gradient): compiled by numba where it is installed (0.25 s a plan), cached on disk
-    (`prediction_kernel.py`), else numpy."""
+    """(cost, gradient): compiled by numba where it is installed (0.06 s a plan from chi0w),
+    cached on disk (`prediction_kernel.py`), else numpy."""
     try:
         numba = numba_enabled()
     except ImportError:  # an FMU host without numba

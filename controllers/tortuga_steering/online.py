@@ -88,7 +88,8 @@ def _compiled():
     from numba.np.unsafe.ndarray import to_fixed_tuple
 
     namespace = {"numba": numba, "np": np, "problem": problem, "attenuations_of": attenuations_of,
-                 "TortugaParams": TortugaParams, "N_PARAMS": len(TortugaParams._fields), "to_fixed_tuple": to_fixed_tuple}
+                 "TortugaParams": TortugaParams, "N_PARAMS": len(TortugaParams._fields),
+                 "to_fixed_tuple": to_fixed_tuple}
     return cached_kernel_module(Path(__file__).with_name("online_kernel.py"), "online", namespace,
                                 source_files(problem, wrap, TortugaParams))
 
