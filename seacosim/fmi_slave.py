@@ -390,7 +390,7 @@ class CheckedSlave(Fmi2Slave):
             raise CallError(f"fmi2SetupExperiment: start time {start_time} must be finite and stop time {stop_time} "
                             "not before it")
         self.time = float(start_time)
-        self._changed()
+        self._output_values = None  # outputs may depend on the time; parameters are as they were
 
     def enter_initialization_mode(self):
         self._require(INSTANTIATED, "fmi2EnterInitializationMode")
@@ -504,7 +504,7 @@ class CheckedSlave(Fmi2Slave):
             setattr(self, name, value)
         if not keep_warned:  # warnings are only ever appended
             del self.warned[warned:]
-        self._changed()
+        self._output_values = None  # a step or a read changes no input or parameter: values_of's tuples stand
 
     def _build(self):
         return type(self).__module__.partition(".")[0]

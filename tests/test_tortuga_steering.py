@@ -188,9 +188,7 @@ def test_nlopt_c_runs_the_compiled_callbacks_and_reports_a_failure_by_its_code()
     from seacosim.controllers.tortuga_steering import online
 
     kernel, p = online._compiled(), TortugaParams(direction_tol=0.0)
-    data = np.zeros(kernel.DATA_SIZE)
-    x, y, theta, phi = online.geometry(p)
-    data[:kernel.COUNT] = np.concatenate([[0.3, 0.5, online.GRADIENT_STEP], x, y, theta.ravel(), phi, np.array(p, float)])
+    data = kernel.problem_data(0.3, 0.5, online.GRADIENT_STEP, *online.geometry(p), p)
     start = lut.lookup(lut.load(), 0.3, 0.5)
     args = (kernel.objective.address, kernel.constraints.address, online.TOLERANCES / 10, data)
     alpha = start.copy()

@@ -61,8 +61,8 @@ def gradient(state, commands, settings, plant, power, h):
     operations on the same numbers as a run from sample 0, for half the steps on average.
 
     One thread: a gradient is about 1 ms of work between L-BFGS-B's iterations, and waking
-    numba's thread pool for it cost more than it saved (bench_mpc_run: a plan's gradient took
-    4.0 ms median on two threads, 1.8 ms on one, on a 2-core machine)."""
+    numba's thread pool for it cost more than it saved (timed inside plans from chi0w on a
+    2-core machine: 4.0 ms median per gradient on two threads, 1.8 ms on one)."""
     states, sums = _nominal(state, commands, settings, plant, power)
     grad = np.empty(commands.shape[0])
     for k in range(commands.shape[0]):

@@ -138,12 +138,12 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
     t0 = time.perf_counter()
     lower = beta - SEARCH_HALF_WIDTH - np.pi * (algorithm != "isres")
     upper = beta + SEARCH_HALF_WIDTH + np.pi * (algorithm != "isres")
-    # ISRES searches the LUT's box, beta_d +- 60 deg, which a LUT entry of a neighbouring
-    # beta_d may leave: NLopt refuses a start outside its bounds
     settings = dict(lower=lower, upper=upper, xtol=xtol, maxeval=maxeval, maxtime=maxtime,
                     population=300 if algorithm == "isres" else None, seed=seed if algorithm == "isres" else None)
     kernel = _compiled()
     run = partial(_optimise_compiled, kernel) if kernel is not None and nlopt_c.available() else _optimise_python
+    # ISRES searches the LUT's box, beta_d +- 60 deg, which a LUT entry of a neighbouring
+    # beta_d may leave: NLopt refuses a start outside its bounds
     alpha, count = run(ALGORITHMS[algorithm], np.clip(start, lower, upper), beta, rho_min, p, **settings)
     if alpha is None:  # NLopt failed (round-off limited, say): the start stands
         alpha = start
@@ -157,9 +157,7 @@ def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7
 def _optimise_compiled(kernel, algorithm, start, beta, rho_min, p, lower, upper, xtol, maxeval, maxtime, population,
                        seed):
     """(alpha, evaluations) of NLopt's C library on the kernel's C callbacks; alpha None on failure."""
-    data = np.zeros(kernel.DATA_SIZE)
-    x, y, theta, phi = geometry(p)
-    data[:kernel.COUNT] = np.concatenate([[beta, rho_min, GRADIENT_STEP], x, y, theta.ravel(), phi, np.array(p, float)])
+    data = kernel.problem_data(beta, rho_min, GRADIENT_STEP, *geometry(p), p)
     gradient = algorithm == nlopt.LD_SLSQP
     objective = kernel.objective_with_gradient if gradient else kernel.objective
     constraints = kernel.constraints_with_gradient if gradient else kernel.constraints

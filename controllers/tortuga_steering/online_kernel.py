@@ -27,6 +27,13 @@ LAST_C = LAST_V + 1
 DATA_SIZE = LAST_C + N_CONSTRAINTS
 
 
+def problem_data(beta, rho_min, step, x, y, theta, phi, p):
+    """The `data` array of one solve, in the layout above, the callbacks' part zero."""
+    data = np.zeros(DATA_SIZE)
+    data[:COUNT] = np.concatenate([[beta, rho_min, step], x, y, np.ravel(theta), phi, np.array(p, dtype=float)])
+    return data
+
+
 @numba.njit(cache=True, error_model="numpy")
 def evaluate(alpha, beta, rho_min, p, x, y, theta, phi):
     """(V_g, c) of problem (11) at alpha (4,)."""
