@@ -41,10 +41,11 @@ BARE_SCRIPT = '''from pathlib import Path
 
 import pythonfmu
 
-from seacosim.{module} import {name} as _Checked
+from seacosim.fmi2_slave import Fmi2Slave as _Binding
+from seacosim.{module} import {name} as _Component
 
 
-class _Bare(_Checked):
+class _Bare(_Component, _Binding):
     """{name} without the guards: pythonfmu's own get/set, doStep straight to the model."""
 
     get_real, set_real = pythonfmu.Fmi2Slave.get_real, pythonfmu.Fmi2Slave.set_real

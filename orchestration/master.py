@@ -1,4 +1,5 @@
-"""Fixed-step co-simulation master over fmpy's FMI 2.0 API.
+"""Fixed-step co-simulation master over fmpy's FMI 2.0 and FMI 3.0 APIs (a system may mix them:
+an FMI 3.0 FMU is driven through `fmi3_slave.Fmi3Slave`, which takes the FMI 2.0 calls).
 
 Gauss-Seidel (default): at each communication point t_i the inputs are resolved in dependency
 order, following the outputs' direct feedthrough declared in each modelDescription (an output
@@ -34,9 +35,10 @@ from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2Ca
 from fmpy.logging import addLoggerProxy
 
 from . import workdirs
+from .fmi3_slave import Fmi3Slave
 from ..conventions import MAX_STEPS
 from ..interrupts import check as check_interrupts, deferred
-from .system import SystemFileError
+from .system import SystemFileError, value_type
 
 GAUSS_SEIDEL, JACOBI = "gauss-seidel", "jacobi"
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
@@ -63,7 +65,8 @@ class Instance:
         self.output_vrs = [v.valueReference for v in self.outputs]
         self.log = []
         self.unzipdir = workdirs.extract(component.fmu, "fmu", SystemFileError, "FMU")  # removed when freed
-        self.fmu = FMU2Slave(
+        fmi3 = self.model.fmiVersion.startswith("3")
+        self.fmu = (Fmi3Slave if fmi3 else FMU2Slave)(
             guid=self.model.guid,
             unzipDirectory=self.unzipdir,
             modelIdentifier=self.model.coSimulation.modelIdentifier,
@@ -71,11 +74,15 @@ class Instance:
         )
         _INSTANCES[self.name] = self
         try:
-            self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
-        except Exception:  # fmpy raises a plain Exception when fmi2Instantiate returns NULL
+            if fmi3:  # FMI 3.0's logger is no variadic C call: one per instance, no routing
+                self.fmu.instantiate(self.record)
+            else:
+                self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
+        except Exception:  # fmpy raises a plain Exception when the instantiation returns NULL
             _INSTANCES.pop(self.name, None)
             shutil.rmtree(self.unzipdir, ignore_errors=True)
-            raise RunError(self.name, 0.0, 3, self.log or ["fmi2Instantiate returned NULL"]) from None
+            call = "fmi3InstantiateCoSimulation" if fmi3 else "fmi2Instantiate"
+            raise RunError(self.name, 0.0, 3, self.log or [f"{call} returned NULL"]) from None
 
     def record(self, status, text):
         self.log.append(f"[{STATUS.get(status, status)}] {text}")
@@ -86,9 +93,10 @@ class Instance:
         by_type = {}
         for name, value in zip(names, values):
             variable = self.variables[name]
-            by_type.setdefault(variable.type, ([], []))
-            by_type[variable.type][0].append(variable.valueReference)
-            by_type[variable.type][1].append(value)
+            kind = value_type(variable)
+            by_type.setdefault(kind, ([], []))
+            by_type[kind][0].append(variable.valueReference)
+            by_type[kind][1].append(value)
         for kind, (vrs, vals) in by_type.items():
             if kind == "Real":
                 self.fmu.setReal(vrs, [float(v) for v in vals])
@@ -102,9 +110,9 @@ class Instance:
                 raise SystemFileError(f"component {self.name}: variables of type {kind} are not supported")
 
     def get_outputs(self):
-        reals = [v for v in self.outputs if v.type == "Real"]
+        reals = [v for v in self.outputs if value_type(v) == "Real"]
         values = dict(zip((v.name for v in reals), self.fmu.getReal([v.valueReference for v in reals])))
-        ints = [v for v in self.outputs if v.type != "Real"]
+        ints = [v for v in self.outputs if value_type(v) != "Real"]
         if ints:
             values.update(zip((v.name for v in ints), self.fmu.getInteger([v.valueReference for v in ints])))
         return values

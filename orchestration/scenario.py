@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .system import SystemFileError, checked_value
+from .system import SystemFileError, checked_value, value_type
 
 VERSION = 1
 ACTIONS = ("set", "override", "bias", "noise", "release")
@@ -195,7 +195,7 @@ def check_scenario(scenario, system, start, stop, remote=()):
         variable = next((v for v in component.model.modelVariables if v.name == event.variable), None)
         if variable is None:
             _fail(path, event.line, f"{where}: component {event.component} has no variable {event.variable!r}")
-        if variable.type not in ("Real", "Integer", "Enumeration"):
+        if value_type(variable) not in ("Real", "Integer", "Enumeration"):
             _fail(path, event.line, f"{where}: {event.variable} is a {variable.type}, events take numbers")
         if event.action == "set":
             if variable.causality == "parameter" and variable.variability != "tunable":

@@ -26,6 +26,7 @@ from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
 from . import workdirs
+from ..fmu_build import built_fmu
 
 SSD_NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -36,6 +37,17 @@ SSD_NS = {
 
 class SystemFileError(ValueError):
     """A system file that cannot run; the message names the offending item."""
+
+
+# FMI 3.0's value types as SSP (and FMI 2.0) name them, so that connectors and connections
+# compare across the versions of a mixed system
+_SSP_TYPES = {"Float64": "Real", "Float32": "Real", "Int32": "Integer", "Int64": "Integer", "Int16": "Integer",
+              "Int8": "Integer", "UInt32": "Integer", "UInt16": "Integer", "UInt8": "Integer", "UInt64": "Integer"}
+
+
+def value_type(variable):
+    """An fmpy variable's type as SSP names it: Real, Integer, Boolean, String or Enumeration."""
+    return _SSP_TYPES.get(variable.type, variable.type)
 
 
 @dataclass
@@ -149,8 +161,8 @@ def _load(path, folder, fmu_dir, check, workdir):
 
 def _source(base, source, fmu_dir):
     fmu = (base / source).resolve()
-    if not fmu.is_file() and fmu_dir is not None and (Path(fmu_dir) / fmu.name).is_file():
-        return (Path(fmu_dir) / fmu.name).resolve()
+    if not fmu.is_file() and fmu_dir is not None and built_fmu(source, fmu_dir).is_file():
+        return built_fmu(source, fmu_dir).resolve()
     return fmu
 
 
@@ -244,7 +256,7 @@ def load_models(system):
                 raise SystemFileError(f"{where}: {component.fmu.name} has no such variable")
             if kind in ("input", "output", "parameter") and kind != variable.causality:
                 raise SystemFileError(f"{where} is declared {kind}, the FMU's variable is a {variable.causality}")
-            if kind_type is not None and kind_type != variable.type:
+            if kind_type is not None and kind_type != value_type(variable):
                 raise SystemFileError(f"{where} is declared {kind_type}, the FMU's variable is {variable.type}")
 
 
@@ -258,7 +270,7 @@ def check_connections(system):
             raise SystemFileError(f"{where}: {c.source}.{c.output} is a {source.causality}, not an output")
         if target.causality != "input":
             raise SystemFileError(f"{where}: {c.target}.{c.input} is a {target.causality}, not an input")
-        if source.type != target.type:
+        if value_type(source) != value_type(target):
             raise SystemFileError(f"{where}: type {source.type} does not match {target.type}")
     driven = {}
     for c in system.connections:
@@ -298,7 +310,7 @@ def checked_value(component, variable, value):
     """The value to set, of the variable's type and within its declared range; SystemFileError
     naming the parameter otherwise (a Real is refused if not finite, an Integer if not integral
     or beyond 32 bits: fmpy would truncate 1.99 to 1 and wrap 4294967298 to 2)."""
-    name, kind = variable.name, variable.type
+    name, kind = variable.name, value_type(variable)
     where = f"component {component}: parameter {name} = {value!r}"
     if kind == "String":
         return str(value)

@@ -24,6 +24,8 @@ each INPUTS packet, after stepping, with the outputs at time + step.
 
 import struct
 
+from .system import value_type
+
 MAGIC = b"SCSM"
 VERSION = 1
 INIT, INPUTS, OUTPUTS, BYE = 1, 2, 3, 4
@@ -36,7 +38,7 @@ class Malformed(ValueError):
 
 def port_map(model, component=None):
     """{version, component, inputs, outputs} of an fmpy ModelDescription."""
-    reals = [v for v in model.modelVariables if v.type == "Real"]
+    reals = [v for v in model.modelVariables if value_type(v) == "Real"]
     return {"version": VERSION, "component": component or model.modelName,
             "inputs": [v.name for v in reals if v.causality == "input"],
             "outputs": [v.name for v in reals if v.causality == "output"]}

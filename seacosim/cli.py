@@ -17,7 +17,8 @@ from .orchestration.homing.closed_loop import HomingSetup
 
 FAILED = {"starboard": FAILED_STARBOARD, "port": FAILED_PORT}
 DEFAULT_FMUS = "build/fmus"
-FMUS_HELP = "folder of built FMUs, for component sources not found beside the system (default build/fmus)"
+FMUS_HELP = ("folder of built FMUs, for component sources not found beside the system (default build/fmus; "
+             "FMI 3.0 ones in its name + 3, build/fmus3)")
 
 
 def setup_from_args(args):
@@ -297,7 +298,7 @@ def cmd_compare_mpc(args):
 def cmd_build(args):
     from .fmu_build import main as build_main
 
-    build_main([*args.names, "--output", args.output, "--systems", args.systems])
+    build_main([*args.names, "--fmi", args.fmi, "--output", args.output, "--systems", args.systems])
     return 0
 
 
@@ -307,9 +308,11 @@ def cmd_validate(args):
     from .orchestration.master import resolution_order, step_count
     from .orchestration.shipped import SYSTEMS, resolve_system
     from .orchestration.system import SystemFileError, open_system
+    from .fmu_build import fmi3_folder
     from .orchestration.workdirs import check_archive
 
-    targets = args.paths or [*sorted(Path(args.fmus).glob("*.fmu")), *SYSTEMS]
+    fmus = [*sorted(Path(args.fmus).glob("*.fmu")), *sorted(fmi3_folder(args.fmus).glob("*.fmu"))]
+    targets = args.paths or [*fmus, *SYSTEMS]
     failures = 0
     for target in targets:
         path = Path(target)
@@ -477,9 +480,12 @@ def build_parser():
     cmp_.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     cmp_.set_defaults(func=cmd_compare_mpc)
 
-    build = sub.add_parser("build", help="build the FMUs into build/fmus/")
+    build = sub.add_parser("build", help="build the FMUs: FMI 2.0 into build/fmus/, FMI 3.0 into build/fmus3/")
     build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")
-    build.add_argument("--output", default=str(DEFAULT_FMUS), help="folder for the .fmu files (default build/fmus)")
+    build.add_argument("--fmi", choices=("2", "3", "both"), default="both",
+                       help="FMI version of the builds (default both)")
+    build.add_argument("--output", default=str(DEFAULT_FMUS),
+                       help="folder for the FMI 2.0 .fmu files (default build/fmus); FMI 3.0 ones go to its name + 3")
     build.add_argument("--systems", default="build/systems", help="folder for the packed .ssp systems")
     build.set_defaults(func=cmd_build)
 

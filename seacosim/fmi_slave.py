@@ -1,13 +1,18 @@
-"""The one base class of the project's pythonfmu slaves: ports declared once, bad input refused.
+"""The one base class of the project's FMU slaves: ports declared once, bad input refused,
+for FMI 2.0 and FMI 3.0 alike.
 
 An FMU wrapper (`fmu.py` of a component) lists its ports as `Port` tuples and implements
 `advance(t, h)`; this class registers the variables, keeps the metadata the build writes into
-modelDescription.xml (units, ranges), and guards the FMI calls, so no wrapper repeats a check:
+modelDescription.xml (units, ranges), and guards the FMI calls, so no wrapper repeats a check.
+It is version-neutral: a binding (`fmi2_slave.Fmi2Slave` on pythonfmu, `fmi3_slave.Fmi3Slave`
+on pythonfmu3) adds the FMI calls of its standard, and the build makes the FMU's slave class
+`class Name(Component, Binding)`. Statuses below are named for FMI 2.0; FMI 3.0's are the same
+(fmi3Discard, fmi3Error):
 
 - a non-finite value, or a parameter outside its [min, max], is not taken: the variable keeps
   its last good value, the FMU logs an error naming it, and the next doStep is refused with
   fmi2Discard (the master sees a non-OK status, the host process is not harmed);
-- a call against FMI 2.0's rules is refused with fmi2Error and a log line saying why, and
+- a call against the standard's rules is refused with fmi2Error and a log line saying why, and
   changes nothing: an unknown value reference or one of another type, setting an output,
   changing a fixed parameter after initialisation, setting anything after fmi2Terminate, a
   doStep before fmi2ExitInitializationMode or after fmi2Terminate, a non-finite time or step,
@@ -17,7 +22,8 @@ modelDescription.xml (units, ranges), and guards the FMI calls, so no wrapper re
   sampled controller's outputs at the step's start), or in which the model raises, is undone
   (the state stays that of the last good communication point) and logged: fmi2Discard for a
   numerical failure (ValueError, ArithmeticError), fmi2Error for any other exception, never
-  fmi2Fatal; after a discarded step fmi2GetBooleanStatus(fmi2Terminated) is true; an output
+  fmi2Fatal; after a discarded step fmi2GetBooleanStatus(fmi2Terminated) is true (FMI 3.0:
+  doStep's terminateSimulation); an output
   with feedthrough is checked when it is read, with the inputs it is read at, and a
   non-finite one is refused with fmi2Error naming it;
 - the outputs are computed once per change of the inputs or the state, and the parameter
@@ -30,9 +36,6 @@ modelDescription.xml (units, ranges), and guards the FMI calls, so no wrapper re
   in it passes the checks of a set;
 - a `sampled` slave (a controller whose output() plans or holds a configuration) keeps what
   computing its outputs changed only at doStep: reading outputs never changes its state.
-
-pythonfmu's builder finds the slave class with the pattern "class Name(Fmi2Slave):", so a
-wrapper imports this class under the name Fmi2Slave.
 
 Inside an FMU the component's modules are imported once per process, from the folder of the
 first instance; a host may delete that folder and instantiate again from a fresh one. So data
@@ -47,10 +50,6 @@ from pathlib import Path
 from typing import NamedTuple, Optional
 
 import numpy as np
-
-from pythonfmu import Boolean, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
-from pythonfmu.default_experiment import DefaultExperiment
-from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .parameters import metadata
 
@@ -85,16 +84,29 @@ def _typed(port, value):
     return str(value) if port.text else int(value) if port.integer else float(value)
 
 
+def _kind(port):
+    """The Python type of port's values, which names its FMI type in a binding's tables."""
+    return str if port.text else int if port.integer else float
+
+
 class CallError(Exception):
     """An FMI call the FMU refuses or could not complete: the FMU's binary logs the message
     (category logStatusError) and returns fmi2Error. A refused call changes nothing."""
 
 
-# the modes of FMI 2.0's co-simulation state machine that the checks need
+class Experiment(NamedTuple):
+    """modelDescription's DefaultExperiment (the attributes pythonfmu and pythonfmu3 read)."""
+
+    start_time: float
+    stop_time: float
+    step_size: float
+    tolerance: Optional[float] = None
+
+
+# the modes of FMI's co-simulation state machine that the checks need (FMI 3.0 without event mode)
 INSTANTIATED, INITIALIZATION, STEP, TERMINATED = "instantiated", "initialization mode", "step mode", "terminated"
 MODES = (INSTANTIATED, INITIALIZATION, STEP, TERMINATED)
 STATE_TAG = "seacosim FMU state 1"  # marks a state (in memory or serialized) as one of these FMUs'
-_TYPES = {Real: float, Integer: int, Boolean: bool, String: str}
 
 
 def _bad_value(port, value):
@@ -165,15 +177,21 @@ def _valid_hidden(value, current):
     return finite(value) and (kind(value) is None or kind(current) is None or kind(value) == kind(current))
 
 
-class CheckedSlave(Fmi2Slave):
+class CheckedSlave:
+    # what a binding gives: its pythonfmu base class after this one, the FMI function prefix, its
+    # variable classes by value type, and its enums (causality, variability, initial, status)
+    FMI = ""
+    VARIABLES: dict = {}
+    CAUSALITY = VARIABILITY = INITIAL = STATUS = None
     ports: tuple = ()
+    terminals: tuple = ()  # FMI 3.0 terminals (terminals.Terminal) over the ports
     hidden_state: tuple = ()  # attribute names that are state but not ports (set in __init__)
     # True where output() updates hidden state (a plan, a held configuration): a sampled
     # controller. Its outputs are then evaluated without keeping what that evaluation changed,
     # and the change is kept once per step, at the start of doStep with the inputs of t, so
     # the outputs do not depend on how often or when a host reads them.
     sampled = False
-    default_experiment = DefaultExperiment(start_time=0.0, stop_time=1600.0, step_size=0.1)
+    default_experiment = Experiment(start_time=0.0, stop_time=1600.0, step_size=0.1)
     author = "seacosim"
     license = "MIT"
 
@@ -196,11 +214,12 @@ class CheckedSlave(Fmi2Slave):
         # ports hold numbers or strings (immutable); only hidden state may need a copy
         self._output_getter = _getter([port.name for port in self._outputs])
         self._hidden_getter = _getter(self.hidden_state)
-        # the checks of a get/set by value reference, worked out once: {kind: {vr: port}}
-        self._readable = {kind: {} for kind in _TYPES}
-        self._settable_before, self._settable_in_step = {kind: {} for kind in _TYPES}, {kind: {} for kind in _TYPES}
-        for vr, variable in self.vars.items():
-            kind, port = type(variable), self._port_of[vr]
+        # the checks of a get/set by value reference, worked out once: {value type: {vr: port}}
+        kinds = (float, int, bool, str)
+        self._readable = {kind: {} for kind in kinds}
+        self._settable_before, self._settable_in_step = {kind: {} for kind in kinds}, {kind: {} for kind in kinds}
+        for vr, port in self._port_of.items():
+            kind = _kind(port)
             self._readable[kind][vr] = port
             if port.kind != OUTPUT:
                 self._settable_before[kind][vr] = port
@@ -212,30 +231,19 @@ class CheckedSlave(Fmi2Slave):
         self._values_using = {}  # port name -> the NamedTuple types in _values with a field of that name
 
     def _variable(self, port):
-        kind = String if port.text else Integer if port.integer else Real
-        if port.kind == OUTPUT:
-            return kind(
-                port.name,
-                causality=Fmi2Causality.output,
-                variability=Fmi2Variability.continuous if not port.integer else Fmi2Variability.discrete,
-                initial=Fmi2Initial.calculated,
-                description=port.description,
-                getter=lambda: self.output(port.name),
-            )
-        causality = Fmi2Causality.input if port.kind == INPUT else Fmi2Causality.parameter
+        """The binding's variable of `port` (its enums are indexed by member name)."""
+        kind = self.VARIABLES[_kind(port)]
         if port.kind == PARAMETER:
-            variability = Fmi2Variability.tunable if port.tunable else Fmi2Variability.fixed
+            variability = "tunable" if port.tunable else "fixed"
         else:
-            variability = Fmi2Variability.discrete if port.integer or port.text else Fmi2Variability.continuous
-        return kind(
-            port.name,
-            causality=causality,
-            variability=variability,
-            start=port.start,
-            description=port.description,
-            getter=lambda: getattr(self, port.name),
-            setter=lambda value: self._set(port, value),
-        )
+            variability = "discrete" if port.integer or port.text else "continuous"
+        if port.kind == OUTPUT:
+            return kind(port.name, causality=self.CAUSALITY.output, variability=self.VARIABILITY[variability],
+                        initial=self.INITIAL.calculated, description=port.description,
+                        getter=lambda: self.output(port.name))
+        return kind(port.name, causality=self.CAUSALITY[port.kind], variability=self.VARIABILITY[variability],
+                    start=port.start, description=port.description, getter=lambda: getattr(self, port.name),
+                    setter=lambda value: self._set(port, value))
 
     def _set(self, port, value):
         value = _typed(port, value)
@@ -259,9 +267,9 @@ class CheckedSlave(Fmi2Slave):
 
     def _refuse(self, name, reason):
         self.invalid[name] = reason
-        self.log(f"{reason}; the value is not taken and doStep is refused until it is set again", Fmi2Status.error)
+        self.log(f"{reason}; the value is not taken and doStep is refused until it is set again", self.STATUS.error)
 
-    # ---- fmi2Get* / fmi2Set*: every value reference is checked before anything is read or set ----
+    # ---- Get* / Set*: every value reference is checked before anything is read or set ----
 
     def _checked(self, vrs, kind, setting=False):
         for vr in vrs:
@@ -269,21 +277,21 @@ class CheckedSlave(Fmi2Slave):
             if variable is None:
                 raise CallError(f"value reference {vr} is not a variable of {self.modelName} (its value references "
                                 f"are 0 to {len(self.vars) - 1})")
-            if not isinstance(variable, kind):
+            if not isinstance(variable, self.VARIABLES[kind]):
                 raise CallError(f"value reference {vr} ({variable.name}) is of type {type(variable).__name__}, "
-                                f"not {kind.__name__}")
+                                f"not {self.VARIABLES[kind].__name__}")
             if setting:
                 self._check_settable(self._port_of[vr])
 
     def _check_settable(self, port):
-        """FMI 2.0's rules for fmi2Set* in co-simulation (section 4.2.4)."""
+        """The rules for Set* in co-simulation (FMI 2.0 section 4.2.4, FMI 3.0 section 4.1)."""
         if port.kind == OUTPUT:
             raise CallError(f"{port.name} is an output (causality output): a host cannot set it")
         if self.mode == TERMINATED:
-            raise CallError(f"{port.name} cannot be set after fmi2Terminate")
+            raise CallError(f"{port.name} cannot be set after {self.FMI}Terminate")
         if port.kind == PARAMETER and not port.tunable and self.mode == STEP:
             raise CallError(f"{port.name} is a fixed parameter (variability fixed): it cannot change after "
-                            "initialisation (fmi2ExitInitializationMode); inputs and tunable parameters can")
+                            f"initialisation ({self.FMI}ExitInitializationMode); inputs and tunable parameters can")
 
     def _get(self, vrs, kind):
         readable = self._readable[kind]
@@ -291,11 +299,10 @@ class CheckedSlave(Fmi2Slave):
         if None in ports:
             self._checked(vrs, kind)  # raises the CallError that names the reference
         if self._output_vrs.isdisjoint(vrs):
-            return [_TYPES[kind](getattr(self, port.name)) for port in ports]
+            return [kind(getattr(self, port.name)) for port in ports]
         outputs = self.outputs()
-        values = [_TYPES[kind](outputs[port.name] if port.kind == OUTPUT else getattr(self, port.name))
-                  for port in ports]
-        bad = [] if kind is String or all(map(math.isfinite, values)) else [
+        values = [kind(outputs[port.name] if port.kind == OUTPUT else getattr(self, port.name)) for port in ports]
+        bad = [] if kind is str or all(map(math.isfinite, values)) else [
             f"{port.name} = {value}" for port, value in zip(ports, values) if not math.isfinite(value)]
         if bad:
             raise CallError(f"the model gives a non-finite {', '.join(bad)} at t = {self.time} from finite inputs and "
@@ -326,36 +333,24 @@ class CheckedSlave(Fmi2Slave):
         for port, value in zip(ports, values):  # every reference checked before anything is set
             self._set(port, value)
 
-    def get_real(self, vrs):
-        return self._get(vrs, Real)
-
-    def get_integer(self, vrs):
-        return self._get(vrs, Integer)
-
     def get_boolean(self, vrs):
-        return self._get(vrs, Boolean)
+        return self._get(vrs, bool)
 
     def get_string(self, vrs):
-        return self._get(vrs, String)
-
-    def set_real(self, vrs, values):
-        self._put(vrs, values, Real)
-
-    def set_integer(self, vrs, values):
-        self._put(vrs, values, Integer)
+        return self._get(vrs, str)
 
     def set_boolean(self, vrs, values):
-        self._put(vrs, values, Boolean)
+        self._put(vrs, values, bool)
 
     def set_string(self, vrs, values):
-        self._put(vrs, values, String)
+        self._put(vrs, values, str)
 
     def resource(self, path):
         """A data file of the component (a path beside its module) in this instance's resources
         folder; the path itself outside an FMU."""
         if not self.resources:
             return Path(path)
-        package = sys.modules[type(self).__module__.partition(".")[0]]
+        package = sys.modules[self._build()]
         root = Path(package.__file__).parent
         return Path(self.resources) / root.name / Path(path).relative_to(root)
 
@@ -373,10 +368,13 @@ class CheckedSlave(Fmi2Slave):
                 self._values_using.setdefault(name, set()).add(params_type)
         return values
 
+    def warn(self, message):
+        self.log(message, self.STATUS.warning)
+
     def warn_once(self, key, message):
         if key not in self.warned:
             self.warned.append(key)
-            self.log(message, Fmi2Status.warning)
+            self.warn(message)
 
     # ---- the state machine ----
 
@@ -384,20 +382,19 @@ class CheckedSlave(Fmi2Slave):
         if self.mode != mode:
             raise CallError(f"{call} is not allowed in mode '{self.mode}' (only in '{mode}')")
 
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._require(INSTANTIATED, "fmi2SetupExperiment")
+    def _setup(self, call, start_time, stop_time):
+        self._require(INSTANTIATED, call)
         if not math.isfinite(start_time) or (stop_time is not None and not stop_time >= start_time):
-            raise CallError(f"fmi2SetupExperiment: start time {start_time} must be finite and stop time {stop_time} "
-                            "not before it")
+            raise CallError(f"{call}: start time {start_time} must be finite and stop time {stop_time} not before it")
         self.time = float(start_time)
         self._output_values = None  # outputs may depend on the time; parameters are as they were
 
-    def enter_initialization_mode(self):
-        self._require(INSTANTIATED, "fmi2EnterInitializationMode")
+    def _enter_initialization(self):
+        self._require(INSTANTIATED, f"{self.FMI}EnterInitializationMode")
         self.mode = INITIALIZATION
 
     def exit_initialization_mode(self):
-        self._require(INITIALIZATION, "fmi2ExitInitializationMode")
+        self._require(INITIALIZATION, f"{self.FMI}ExitInitializationMode")
         # run with a pending bad value too (it kept its last good one): the next doStep is refused
         # anyway, and a fixed parameter cannot be set again after this point
         self.initialize()
@@ -411,17 +408,17 @@ class CheckedSlave(Fmi2Slave):
         self.mode = TERMINATED
 
     def _terminated_status(self):
-        """fmi2GetBooleanStatus(fmi2Terminated): after a discarded step the slave cannot go on by
-        itself (the same call would be refused again), so a master that asks stops instead of
-        retrying for ever (fmpy's simulate_fmu does)."""
+        """fmi2GetBooleanStatus(fmi2Terminated), FMI 3.0's terminateSimulation: after a discarded
+        step the slave cannot go on by itself (the same call would be refused again), so a master
+        that asks stops instead of retrying for ever (fmpy's simulate_fmu does)."""
         return self.discarded or self.mode == TERMINATED
 
     def _check_step(self, t, h):
         if self.mode != STEP:
             raise CallError(f"doStep at t = {t} refused: " + (
-                "the instance is terminated (fmi2Terminate)" if self.mode == TERMINATED else
-                f"the instance is not initialised (mode '{self.mode}'); doStep needs fmi2ExitInitializationMode "
-                "first"))
+                f"the instance is terminated ({self.FMI}Terminate)" if self.mode == TERMINATED else
+                f"the instance is not initialised (mode '{self.mode}'); doStep needs "
+                f"{self.FMI}ExitInitializationMode first"))
         if not (math.isfinite(t) and math.isfinite(h)):
             raise CallError(f"doStep refused: time {t} and step size {h} must be finite numbers")
         if not h > 0:
@@ -434,7 +431,7 @@ class CheckedSlave(Fmi2Slave):
     def do_step(self, current_time, step_size):
         self._check_step(current_time, step_size)
         if self.invalid:
-            self.log(f"doStep at t = {current_time} refused: " + "; ".join(self.invalid.values()), Fmi2Status.error)
+            self.log(f"doStep at t = {current_time} refused: " + "; ".join(self.invalid.values()), self.STATUS.error)
             self.discarded = True
             return False
         mark = self._mark()
@@ -455,7 +452,7 @@ class CheckedSlave(Fmi2Slave):
                 self._output_values = values  # for the reads of the next communication point
         except (ValueError, ArithmeticError) as error:  # numerical: a master may retry with a shorter step
             self._undo(mark)  # the state stays that of the last good communication point
-            self.log(f"doStep at t = {current_time} failed and was undone: {error}", Fmi2Status.error)
+            self.log(f"doStep at t = {current_time} failed and was undone: {error}", self.STATUS.error)
             self.discarded = True
             return False
         except Exception as error:  # a fault of the model: fmi2Error, the state undone all the same
@@ -507,7 +504,8 @@ class CheckedSlave(Fmi2Slave):
         self._output_values = None  # a step or a read changes no input or parameter: values_of's tuples stand
 
     def _build(self):
-        return type(self).__module__.partition(".")[0]
+        """The package this code runs from: seacosim, or an FMU's bundle (named after its hash)."""
+        return __name__.partition(".")[0]
 
     def _get_fmu_state(self):
         return {"fmu": STATE_TAG, "model": self.modelName, "build": self._build(), "values": _plain(self._snapshot())}

@@ -1,19 +1,25 @@
-"""Build the project's FMI 2.0 co-simulation FMUs with pythonfmu, and the shipped systems as
-self-contained .ssp archives.
+"""Build the project's co-simulation FMUs, FMI 2.0 with pythonfmu and FMI 3.0 with pythonfmu3,
+from the same wrapper class and port table, and the shipped systems as self-contained .ssp
+archives.
 
-What the build adds to pythonfmu's output:
+What the build adds to pythonfmu's and pythonfmu3's output:
 - each FMU carries only its own code: the modules its slave imports (followed through the
-  seacosim package) and its data files, under a package name of its own
-  (seacosim_<name>_<hash of those files>), so FMUs cannot shadow or break each other in one
-  host process, however the host manages their folders;
-- its Linux binary is the project's own FMI 2.0 library (`native/fmi2_python.c`) instead of
-  pythonfmu's export library: every resource URI form, NULL instead of a crash for a missing
-  bundle or a wrong GUID, no leak per instance, libpython found without LD_PRELOAD
-  (resources/loader.txt records the slave, the GUID and the interpreter);
+  seacosim package, with the binding of its FMI version) and its data files, under a package
+  name of its own (seacosim_<name>_<hash of those files>), so FMUs cannot shadow or break each
+  other in one host process, however the host manages their folders;
+- its Linux binary is the project's own library (`native/fmi2_python.c`, `native/fmi3_python.c`)
+  instead of the export library: every resource path form, NULL instead of a crash for a missing
+  bundle or a wrong GUID, Error never Fatal, no leak per instance, libpython found without
+  LD_PRELOAD (resources/loader.txt records the slave, the GUID and the interpreter);
 - resources/requirements.txt lists the Python packages the host needs;
-- the modelDescription additions of `model_description.py`.
+- the modelDescription additions of `model_description.py`; an FMI 3.0 FMU also gets its
+  terminals (terminalsAndIcons/terminalsAndIcons.xml, `terminals.py`).
 
-Usage: seacosim build [--output build/fmus] [NAME ...]
+The FMI 3.0 builds go beside the FMI 2.0 ones, into the folder named as theirs with a 3
+(build/fmus3 for build/fmus: `fmi3_folder`); a system names an FMI 3.0 component's source
+resources/fmi3/<Name>.fmu.
+
+Usage: seacosim build [--fmi 2|3|both] [--output build/fmus] [NAME ...]
 """
 
 import argparse
@@ -30,11 +36,18 @@ from xml.etree import ElementTree as ET
 
 from .components import COMPONENTS
 from .model_description import complete_model_description
+from .terminals import terminals_xml
 
 DEFAULT_OUTPUT = Path("build") / "fmus"
 SYSTEMS_OUTPUT = Path("build") / "systems"
+VERSIONS = (2, 3)
+# per FMI version: the builder's package, and where the Linux binary goes in the FMU
+PYTHONFMU = {2: "pythonfmu", 3: "pythonfmu3"}
+PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 
-SLAVE_SCRIPT = '''"""{name} FMU: seacosim's {module}, bundled as the package {package}."""
+# the slave class is the component's class with its FMI version's binding (fmi_slave.py); the
+# builders find it by its base class (pythonfmu3 by the text "class Name(... Fmi3Slave ...):")
+SLAVE_SCRIPT = '''"""{name} FMU (FMI {fmi}.0): seacosim's {module}, bundled as the package {package}."""
 
 import importlib.util as _util
 
@@ -43,8 +56,23 @@ if _missing:
     raise ImportError("{name} needs the Python packages {requires_text} in the host's Python; missing: "
                       + ", ".join(_missing))
 
-from {package}.{module} import {name}  # noqa: E402,F401
+from {package}.{module} import {name} as _Component  # noqa: E402
+from {package}.fmi{fmi}_slave import Fmi{fmi}Slave  # noqa: E402
+
+
+class {name}(_Component, Fmi{fmi}Slave):
+    """{name} as an FMI {fmi}.0 co-simulation slave."""
 '''
+
+
+def fmi3_folder(fmu_dir):
+    """Where the FMI 3.0 builds lie beside the FMI 2.0 builds in `fmu_dir` (build/fmus3 for build/fmus)."""
+    fmu_dir = Path(fmu_dir)
+    return fmu_dir.with_name(fmu_dir.name + "3")
+
+
+def output_folder(output, fmi):
+    return Path(output) if fmi == 2 else fmi3_folder(output)
 
 
 def _spec(name):
@@ -72,11 +100,12 @@ def _imported(name, spec):
             yield from (alias.name for alias in node.names if alias.name.startswith("seacosim."))
 
 
-def bundle_files(name):
-    """{path inside the bundle: bytes} of FMU `name`: the closure of its slave module's imports
-    within seacosim, every package __init__ on the way, and its data files."""
+def bundle_files(name, fmi=2):
+    """{path inside the bundle: bytes} of FMU `name` for FMI version `fmi`: the closure of the
+    imports of its slave module and its binding within seacosim, every package __init__ on the
+    way, and its data files."""
     component = COMPONENTS[name]
-    todo, seen, files = [f"seacosim.{component.module}"], set(), {}
+    todo, seen, files = [f"seacosim.{component.module}", f"seacosim.fmi{fmi}_slave"], set(), {}
     while todo:
         module = todo.pop()
         if module in seen:
@@ -98,19 +127,18 @@ def bundle_files(name):
     return files
 
 
-def bundle_hash(name, files):
-    from pythonfmu import __version__ as pythonfmu_version
-
-    digest = hashlib.sha256(f"{name}\0{pythonfmu_version}\0".encode() + SLAVE_SCRIPT.encode()
-                            + native_binary().read_bytes())
+def bundle_hash(name, files, fmi=2):
+    builder = importlib.import_module(PYTHONFMU[fmi])
+    digest = hashlib.sha256(f"{name}\0{fmi}\0{builder.__version__}\0".encode() + SLAVE_SCRIPT.encode()
+                            + native_binary(fmi).read_bytes())
     for rel in sorted(files):
         digest.update(rel.encode() + b"\0" + files[rel] + b"\0")
     return digest.hexdigest()[:12]
 
 
-def native_binary():
-    """The compiled FMI 2.0 library (built with the package: pyproject's ext-modules)."""
-    spec = importlib.util.find_spec("seacosim._fmi2_python")
+def native_binary(fmi=2):
+    """The compiled FMI library of version `fmi` (built with the package: pyproject's ext-modules)."""
+    spec = importlib.util.find_spec(f"seacosim._fmi{fmi}_python")
     if spec is None or not spec.origin:
         raise RuntimeError("seacosim's FMI library is not built; reinstall seacosim (pip install .)")
     return Path(spec.origin)
@@ -123,15 +151,16 @@ def _libpython():
     return str(Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME"))
 
 
-def build_fmu(name, output=DEFAULT_OUTPUT):
-    """Build one FMU into `output`; returns its path."""
-    from pythonfmu.builder import FmuBuilder
+def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2):
+    """Build one FMU of FMI version `fmi` into `output` (the FMI 2.0 folder: an FMI 3.0 FMU goes
+    to `fmi3_folder(output)`); returns its path."""
+    FmuBuilder = importlib.import_module(f"{PYTHONFMU[fmi]}.builder").FmuBuilder
 
     component = COMPONENTS[name]
-    files = bundle_files(name)
-    digest = bundle_hash(name, files)
+    files = bundle_files(name, fmi)
+    digest = bundle_hash(name, files, fmi)
     package = f"seacosim_{name.lower()}_{digest}"
-    output = Path(output)
+    output = output_folder(output, fmi)
     output.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=f"build_{name}_") as tmp:
         tmp = Path(tmp)
@@ -140,15 +169,17 @@ def build_fmu(name, output=DEFAULT_OUTPUT):
             target.parent.mkdir(parents=True, exist_ok=True)
             target.write_bytes(data)
         script = tmp / f"{name.lower()}_{digest}.py"
-        script.write_text(SLAVE_SCRIPT.format(name=name, module=component.module, package=package,
+        script.write_text(SLAVE_SCRIPT.format(name=name, module=component.module, package=package, fmi=fmi,
                                               requires=component.requires,
                                               requires_text=", ".join(component.requires)))
         sys.path.insert(0, str(tmp))
         try:
+            # the state options are spelled FMUstate in pythonfmu, FMUState in pythonfmu3
+            state = "FMUstate" if fmi == 2 else "FMUState"
             fmu = FmuBuilder.build_FMU(script, dest=output, project_files=[tmp / package], needsExecutionTool=False,
-                                       canGetAndSetFMUstate=True, canSerializeFMUstate=True)
-            slave_class = getattr(sys.modules[script.stem], name)
-            _finish(fmu, slave_class, digest, component, script.stem)
+                                       **{f"canGetAndSet{state}": True, f"canSerialize{state}": True})
+            slave_class = getattr(importlib.import_module(script.stem), name)
+            _finish(fmu, slave_class, digest, component, script.stem, fmi)
         finally:
             sys.path.remove(str(tmp))
             for module in [m for m in sys.modules if m == script.stem or m.startswith(package)]:
@@ -156,19 +187,23 @@ def build_fmu(name, output=DEFAULT_OUTPUT):
     return fmu
 
 
-def _finish(fmu, slave_class, digest, component, slave_module):
-    """Complete the modelDescription, replace pythonfmu's Linux binary by the project's, and
-    write resources/loader.txt and resources/requirements.txt."""
+def _finish(fmu, slave_class, digest, component, slave_module, fmi):
+    """Complete the modelDescription, replace the builder's Linux binary by the project's, and
+    write resources/loader.txt, resources/requirements.txt and (FMI 3.0) the terminals."""
     with zipfile.ZipFile(fmu) as archive:
         members = {info.filename: archive.read(info) for info in archive.infolist()}
     root = ET.fromstring(members["modelDescription.xml"])
-    complete_model_description(root, slave_class.ports, digest)
+    complete_model_description(root, slave_class.ports, digest, fmi)
     ET.indent(root)
     members["modelDescription.xml"] = b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="utf-8")
     identifier = root.find("CoSimulation").get("modelIdentifier")
-    members[f"binaries/linux64/{identifier}.so"] = native_binary().read_bytes()
-    members["resources/loader.txt"] = (f"slave={slave_module}:{slave_class.__name__}\nguid={root.get('guid')}\n"
+    members[f"binaries/{PLATFORM[fmi]}/{identifier}.so"] = native_binary(fmi).read_bytes()
+    token = root.get("guid" if fmi == 2 else "instantiationToken")
+    members["resources/loader.txt"] = (f"slave={slave_module}:{slave_class.__name__}\nguid={token}\n"
                                        f"python={sys.executable}\nlibpython={_libpython()}\n").encode()
+    terminals = terminals_xml(slave_class) if fmi == 3 else None
+    if terminals:  # pythonfmu3's own option packs the wrong file (0.3.4), so it is written here
+        members["terminalsAndIcons/terminalsAndIcons.xml"] = terminals
     requirements = [*component.requires, *(f"{name}  # optional" for name in component.optional)]
     members["resources/requirements.txt"] = ("\n".join(requirements) + "\n").encode()
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
@@ -180,21 +215,37 @@ def _finish(fmu, slave_class, digest, component, slave_module):
             archive.writestr(info, data)
 
 
+def fmi_version(source):
+    """The FMI version of a system's component source: 3 for resources/fmi3/<Name>.fmu, else 2."""
+    return 3 if Path(source).parent.name == "fmi3" else 2
+
+
+def built_fmu(source, fmu_dir):
+    """The build of a system's component source in the FMU folder `fmu_dir` (or its FMI 3.0 folder)."""
+    return output_folder(fmu_dir, fmi_version(source)) / Path(source).name
+
+
+def system_sources(folder):
+    """The FMU sources a system folder's SSD names."""
+    return sorted(set(re.findall(r'source="([^"]+\.fmu)"', (Path(folder) / "SystemStructure.ssd").read_text())))
+
+
 def pack_system(folder, fmu_dir=DEFAULT_OUTPUT, output=None):
     """A self-contained .ssp of a system folder: its SSD and .ssv files with the FMUs under
-    resources/, for tools that take one archive (libcosim, fmpy's simulate_ssp, OMSimulator, ...)."""
+    resources/ (FMI 3.0 ones under resources/fmi3/), for tools that take one archive (libcosim,
+    fmpy's simulate_ssp, OMSimulator, ...)."""
     folder = Path(folder)
     output = Path(output or SYSTEMS_OUTPUT / f"{folder.name}.ssp")
     output.parent.mkdir(parents=True, exist_ok=True)
     ssd = (folder / "SystemStructure.ssd").read_text()
-    sources = sorted(set(re.findall(r'source="([^"]+\.fmu)"', ssd)))
     with zipfile.ZipFile(output, "w", zipfile.ZIP_DEFLATED) as archive:
-        for source in sources:
-            fmu = Path(fmu_dir) / Path(source).name
+        for source in system_sources(folder):
+            fmu = built_fmu(source, fmu_dir)
             if not fmu.is_file():
                 raise FileNotFoundError(f"{folder.name}: {fmu} is not built (seacosim build)")
-            ssd = ssd.replace(f'source="{source}"', f'source="resources/{fmu.name}"')
-            archive.write(fmu, f"resources/{fmu.name}")
+            member = "resources/" + ("fmi3/" if fmi_version(source) == 3 else "") + fmu.name
+            ssd = ssd.replace(f'source="{source}"', f'source="{member}"')
+            archive.write(fmu, member)
         archive.writestr("SystemStructure.ssd", ssd)
         for parameter_set in sorted(folder.glob("*.ssv")):
             archive.write(parameter_set, parameter_set.name)
@@ -206,14 +257,19 @@ def main(argv=None):
 
     parser = argparse.ArgumentParser(prog="seacosim build", description=__doc__.splitlines()[0])
     parser.add_argument("names", nargs="*", help=f"FMUs to build, of {', '.join(COMPONENTS)} (default: all)")
-    parser.add_argument("--output", type=Path, default=DEFAULT_OUTPUT, help="folder for the .fmu files")
+    parser.add_argument("--fmi", choices=("2", "3", "both"), default="both",
+                        help="FMI version of the builds (default both; FMI 3.0 into the --output folder's name + 3)")
+    parser.add_argument("--output", type=Path, default=DEFAULT_OUTPUT, help="folder for the FMI 2.0 .fmu files")
     parser.add_argument("--systems", type=Path, default=SYSTEMS_OUTPUT, help="folder for the packed .ssp systems")
     args = parser.parse_args(argv)
     unknown = sorted(set(args.names) - set(COMPONENTS))
     if unknown:
         parser.error(f"unknown FMU {', '.join(unknown)}; known: {', '.join(COMPONENTS)}")
-    for name in args.names or COMPONENTS:
-        print(build_fmu(name, args.output))
-    if not args.names:
+    versions = VERSIONS if args.fmi == "both" else (int(args.fmi),)
+    for fmi in versions:
+        for name in args.names or COMPONENTS:
+            print(build_fmu(name, args.output, fmi))
+    if not args.names:  # every system whose FMUs were all built now
         for name, folder in SYSTEMS.items():
-            print(pack_system(folder, args.output, args.systems / f"{name}.ssp"))
+            if {fmi_version(source) for source in system_sources(folder)} <= set(versions):
+                print(pack_system(folder, args.output, args.systems / f"{name}.ssp"))

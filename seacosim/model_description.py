@@ -1,9 +1,14 @@
-"""What the build adds to pythonfmu's modelDescription.xml so that `fmpy validate` reports no
-problem: UnitDefinitions, TypeDefinitions (one per quantity), each variable's declaredType and
-min/max, ModelStructure/InitialUnknowns, the outputs' direct feedthrough dependencies and
-needsExecutionTool="false"."""
+"""What the build adds to pythonfmu's and pythonfmu3's modelDescription.xml so that `fmpy
+validate` reports no problem: UnitDefinitions (an angle displayed in deg), TypeDefinitions (one
+per quantity), each variable's declaredType and min/max, the outputs' direct feedthrough
+dependencies, the initial unknowns and the co-simulation capabilities. One port table gives both
+standards' files; they differ in form only (FMI 2.0 refers to variables by index, FMI 3.0 by
+value reference; its types are Float64Type elements, its bounds attributes of the variable)."""
 
+import math
 from xml.etree import ElementTree as ET
+
+from .fmi_slave import Port
 
 # unit -> (quantity of its TypeDefinition, SI base-unit exponents, factor)
 UNITS = {
@@ -34,47 +39,90 @@ UNITS = {
     "N.m.s/rad": ("RotationalDampingPerRadian", {"kg": 1, "m": 2, "s": -1, "rad": -1}, 1.0),
 }
 
-def complete_model_description(root, ports, digest):
-    """Add what pythonfmu leaves out (see the module docstring) to a parsed modelDescription."""
-    from . import __version__
+DISPLAY_UNITS = {"rad": ("deg", 180.0 / math.pi)}  # unit -> (display unit, factor: display = factor * unit)
 
-    root.set("version", f"{__version__}+{digest}")
-    root.find("CoSimulation").set("needsExecutionTool", "false")
-    by_name = {port.name: port for port in ports}
-    units = sorted({port.unit for port in ports if not (port.integer or port.text)})
-    children = list(root)
-    position = children.index(root.find("CoSimulation")) + 1
-    unit_defs = ET.Element("UnitDefinitions")
-    type_defs = ET.Element("TypeDefinitions")
-    for unit in units:
+
+def _units_and_types(ports, fmi):
+    """UnitDefinitions and TypeDefinitions of the ports' units, in FMI `fmi`'s form."""
+    unit_defs, type_defs = ET.Element("UnitDefinitions"), ET.Element("TypeDefinitions")
+    for unit in sorted({port.unit for port in ports if not (port.integer or port.text)}):
         quantity, exponents, factor = UNITS[unit]
         element = ET.SubElement(unit_defs, "Unit", name=unit)
         base = {k: str(v) for k, v in exponents.items()}
         if factor != 1.0:
             base["factor"] = repr(factor)
         ET.SubElement(element, "BaseUnit", base)
-        simple = ET.SubElement(type_defs, "SimpleType", name=quantity)
-        ET.SubElement(simple, "Real", quantity=quantity, unit=unit)
-    root.insert(position, unit_defs)
-    root.insert(position + 1, type_defs)
+        display = {}
+        if unit in DISPLAY_UNITS:
+            display_name, display_factor = DISPLAY_UNITS[unit]
+            ET.SubElement(element, "DisplayUnit", name=display_name, factor=repr(display_factor))
+            display = {"displayUnit": display_name}
+        if fmi == 2:
+            ET.SubElement(ET.SubElement(type_defs, "SimpleType", name=quantity), "Real", quantity=quantity, unit=unit,
+                          **display)
+        else:
+            ET.SubElement(type_defs, "Float64Type", name=quantity, quantity=quantity, unit=unit, **display)
+    return unit_defs, type_defs
 
-    index, names = {}, {}
-    for i, variable in enumerate(root.find("ModelVariables"), start=1):
-        port = by_name[variable.get("name")]
-        index[port.name], names[i] = i, port.name
-        typed = variable[0]
-        if not (port.integer or port.text):
-            typed.set("declaredType", UNITS[port.unit][0])
-        for bound in ("min", "max"):
-            value = getattr(port, bound)
-            if value is not None:
-                typed.set(bound, str(int(value)) if port.integer else repr(float(value)))
+
+def _typed(port, element):
+    """The port's declaredType and bounds on `element` (FMI 2.0: the variable's type child)."""
+    if not (port.integer or port.text):
+        element.set("declaredType", UNITS[port.unit][0])
+    for bound in ("min", "max"):
+        value = getattr(port, bound)
+        if value is not None:
+            element.set(bound, str(int(value)) if port.integer else repr(float(value)))
+
+
+def complete_model_description(root, ports, digest, fmi=2):
+    """Add what pythonfmu (fmi 2) or pythonfmu3 (fmi 3) leaves out (see the module docstring)
+    to a parsed modelDescription."""
+    from . import __version__
+
+    root.set("version", f"{__version__}+{digest}")
+    cosimulation = root.find("CoSimulation")
+    cosimulation.set("needsExecutionTool", "false")
+    by_name = {port.name: port for port in ports}
+    position = list(root).index(cosimulation) + 1
+    for element in ("UnitDefinitions", "TypeDefinitions"):  # pythonfmu3 writes empty ones for none registered
+        for old in root.findall(element):
+            root.remove(old)
+    # FMI 3.0 asks for the independent variable: time, in s, after the ports' value references
+    independent = [] if fmi == 2 else [Port("time", "independent", "s", "simulation time")]
+    for offset, element in enumerate(_units_and_types(list(ports) + independent, fmi)):
+        root.insert(position + offset, element)
     structure = root.find("ModelStructure")
-    for unknown in structure.find("Outputs"):
-        port = by_name[names[int(unknown.get("index"))]]
-        unknown.set("dependencies", " ".join(str(index[name]) for name in port.depends_on))
-        if port.depends_on:
-            unknown.set("dependenciesKind", " ".join("dependent" for _ in port.depends_on))
-    initial = ET.SubElement(structure, "InitialUnknowns")
-    for unknown in structure.find("Outputs"):
-        ET.SubElement(initial, "Unknown", index=unknown.get("index"))
+    if fmi == 2:
+        index, names = {}, {}
+        for i, variable in enumerate(root.find("ModelVariables"), start=1):
+            port = by_name[variable.get("name")]
+            index[port.name], names[i] = i, port.name
+            _typed(port, variable[0])
+        for unknown in structure.find("Outputs"):
+            port = by_name[names[int(unknown.get("index"))]]
+            unknown.set("dependencies", " ".join(str(index[name]) for name in port.depends_on))
+            if port.depends_on:
+                unknown.set("dependenciesKind", " ".join("dependent" for _ in port.depends_on))
+        initial = ET.SubElement(structure, "InitialUnknowns")
+        for unknown in structure.find("Outputs"):
+            ET.SubElement(initial, "Unknown", index=unknown.get("index"))
+        return
+    # FMI 3.0: the capabilities pythonfmu3 sets from a leftover loop variable, set as they are
+    cosimulation.attrib.update(canHandleVariableCommunicationStepSize="true", hasEventMode="false",
+                               canReturnEarlyAfterIntermediateUpdate="false", providesIntermediateUpdate="false",
+                               canBeInstantiatedOnlyOncePerProcess="false")
+    reference = {}
+    variables = root.find("ModelVariables")
+    variables.insert(0, ET.Element("Float64", name="time", valueReference=str(len(ports)), causality="independent",
+                                   variability="continuous", description="simulation time", declaredType="Time"))
+    for variable in list(variables)[1:]:
+        port = by_name[variable.get("name")]
+        reference[port.name] = variable.get("valueReference")
+        _typed(port, variable)
+    for unknown in structure:
+        if unknown.tag == "Output":
+            port = by_name[next(name for name, vr in reference.items() if vr == unknown.get("valueReference"))]
+            unknown.set("dependencies", " ".join(reference[name] for name in port.depends_on))
+            if port.depends_on:
+                unknown.set("dependenciesKind", " ".join("dependent" for _ in port.depends_on))

@@ -24,7 +24,7 @@ def chi0w():
 
 @pytest.fixture(scope="session")
 def fmus(tmp_path_factory):
-    """All FMUs, built from this checkout into a temporary folder: {name: path}."""
+    """All FMI 2.0 FMUs, built from this checkout into a temporary folder: {name: path}."""
     from seacosim.components import COMPONENTS
     from seacosim.fmu_build import build_fmu
 
@@ -33,6 +33,16 @@ def fmus(tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def fmu_dir(fmus):
-    """The folder of the built FMUs, where the shipped systems' FMUs are looked for."""
+def fmus3(fmus):
+    """All FMI 3.0 FMUs, built beside the FMI 2.0 ones (fmu_build.fmi3_folder): {name: path}."""
+    from seacosim.fmu_build import build_fmu
+
+    folder = Path(fmus["MedusaPlant"]).parent
+    return {name: build_fmu(name, folder, fmi=3) for name in fmus}
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(fmus, fmus3):
+    """The folder of the built FMUs, where the shipped systems' FMUs are looked for (FMI 3.0
+    ones in its FMI 3.0 folder)."""
     return Path(fmus["MedusaPlant"]).parent

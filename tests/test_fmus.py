@@ -80,8 +80,8 @@ def test_two_builds_do_not_shadow_each_other(tmp_path, fmus, monkeypatch):
     """A second build from changed sources (K doubled) loads beside the first in one process."""
     bundle = fmu_build.bundle_files
 
-    def changed(name):
-        files = bundle(name)
+    def changed(name, fmi):
+        files = bundle(name, fmi)
         model = "fmus/medusa_plant/model.py"
         assert b"min=0.0) = 3.6e-3" in files[model]
         files[model] = files[model].replace(b"min=0.0) = 3.6e-3", b"min=0.0) = 7.2e-3")

@@ -89,10 +89,11 @@ def test_bad_steering_input_is_refused_or_falls_back(fmus):
 def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
     from seacosim.controllers.tortuga_steering import fmu as steering_fmu
     from seacosim.controllers.tortuga_steering.lut import load, lookup
+    from seacosim.fmi2_slave import bound
     from seacosim.controllers.tortuga_steering.online import Solution
 
     monkeypatch.setattr(steering_fmu, "solve", lambda *args, **kw: Solution(np.zeros(4), 0.0, False, False, 1, 0.0))
-    slave = steering_fmu.TortugaSteering(instance_name="unit")
+    slave = bound(steering_fmu.TortugaSteering)(instance_name="unit")
     slave.initialize()
     slave.beta_d, slave.rho_min = 0.4, 0.7
     assert [slave.output(f"alpha_{i}") for i in range(1, 5)] == pytest.approx(lookup(load(), 0.4, 0.7))
@@ -101,8 +102,9 @@ def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
 
 def test_hysteresis_holds_alpha_while_beta_d_wobbles():
     from seacosim.controllers.tortuga_steering import fmu as steering_fmu
+    from seacosim.fmi2_slave import bound
 
-    slave = steering_fmu.TortugaSteering(instance_name="wobble")
+    slave = bound(steering_fmu.TortugaSteering)(instance_name="wobble")
     slave.initialize()
     slave.rho_min = 0.6
     seen = set()

@@ -5,8 +5,8 @@ import numpy as np
 from .coefficients import COLUMNS, TABLE_B8, theta_for_lambda
 from .model import fourier_law
 from ..homing_ports import HOMING_PORTS
-from ...fmi_slave import PARAMETER, Port
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, PARAMETER, Port
+from ...terminals import MEDUSA_HOMING
 
 _ROW = dict(zip(COLUMNS[1:], theta_for_lambda(0.05)))
 COEFFICIENT_PORTS = tuple(
@@ -15,8 +15,9 @@ COEFFICIENT_PORTS = tuple(
 )
 
 
-class FourierHoming(Fmi2Slave):
+class FourierHoming(CheckedSlave):
     description = "Fault-tolerant energy-aware Fourier-series homing law for MEDUSA (Cerrada et al. 2024, eqs. 23-26)"
+    terminals = (MEDUSA_HOMING,)
     ports = HOMING_PORTS + (
         Port("lambda", PARAMETER, "1", "weighting factor lambda: picks the Table B.8 row (coefficients = 0)", 0.05,
              min=0.0, max=1.0),

@@ -5,15 +5,16 @@ import math
 from ..homing_ports import HOMING_PORTS
 from .model import MpcSettings, plan, shifted
 from ...fmus.medusa_plant.model import MedusaParams
-from ...fmi_slave import INPUT, PARAMETER, Port
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port
+from ...terminals import MEDUSA_HOMING
 
 _S = MpcSettings()
 _STATE = ("x", "y", "psi", "u", "v", "r")
 
 
-class MpcHoming(Fmi2Slave):
+class MpcHoming(CheckedSlave):
     description = "MPC homing baseline for MEDUSA (Cerrada et al. 2024, section 4.3): 60 s window, 1 s samples, 10 s applied"
+    terminals = (MEDUSA_HOMING,)
     ports = tuple(
         port._replace(depends_on=_STATE) if port.depends_on else port for port in HOMING_PORTS
     ) + (

@@ -2,12 +2,13 @@
 
 from .model import SwitchingParams, switching_law
 from ..homing_ports import HOMING_PORTS
-from ...fmi_slave import parameter_ports
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, parameter_ports
+from ...terminals import MEDUSA_HOMING
 
 
-class SwitchingHoming(Fmi2Slave):
+class SwitchingHoming(CheckedSlave):
     description = "Switching homing law for a MEDUSA with one stern thruster (Chaos et al. 2022; Cerrada et al. 2024, eqs. 35-36)"
+    terminals = (MEDUSA_HOMING,)
     ports = HOMING_PORTS + parameter_ports(SwitchingParams)
 
     def output(self, name):

@@ -2,17 +2,17 @@
 resource) refined online by COBYLA, with a hysteresis so that alpha does not chatter."""
 
 import numpy as np
-from pythonfmu.enums import Fmi2Status
 
 from .lut import SHIPPED, load, lookup
 from .online import solve, within_tolerances
 from ...fmus.tortuga_allocation.model import TortugaParams, wrap
-from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, INPUT, OUTPUT, PARAMETER, Port
+from ...terminals import TORTUGA_STEERING
 
 
-class TortugaSteering(Fmi2Slave):
+class TortugaSteering(CheckedSlave):
     description = "Tortuga optimal thruster steering: LUT + NLopt COBYLA on problem (11), with hysteresis"
+    terminals = (TORTUGA_STEERING,)
     ports = (
         Port("beta_d", INPUT, "rad", "desired direction of motion in the body frame"),
         Port("rho_min", INPUT, "1", "minimal manoeuvrability ratio (eq. 10)", 1.0, min=1e-6, max=1.5),
@@ -54,8 +54,8 @@ class TortugaSteering(Fmi2Slave):
             if result.feasible:
                 alpha = result.alpha
             else:
-                self.log(f"no feasible configuration for beta_d = {self.beta_d:.4f} rad, rho_min = {self.rho_min}: "
-                         "the LUT value is kept", Fmi2Status.warning)
+                self.warn(f"no feasible configuration for beta_d = {self.beta_d:.4f} rad, rho_min = {self.rho_min}: "
+                          "the LUT value is kept")
         elif not within_tolerances(start, self.beta_d, self.rho_min, TortugaParams())[1]:
             self.warn_once(("lut", round(self.beta_d, 3)), f"LUT start infeasible at beta_d = {self.beta_d:.4f} rad")
         return [float(a) for a in alpha]

@@ -2,13 +2,12 @@
 
 from .model import VelocityGains, control
 from ...fmus.tortuga_allocation.model import wrap
-from ...fmi_slave import INPUT, OUTPUT, PARAMETER, Port, parameter_ports
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, INPUT, OUTPUT, PARAMETER, Port, parameter_ports
 
 _FEEDTHROUGH = ("psi", "u", "v", "r")
 
 
-class TortugaVelocity(Fmi2Slave):
+class TortugaVelocity(CheckedSlave):
     description = "Tortuga velocity and heading controller: a speed along beta_d and a heading to tau"
     ports = (
         Port("psi", INPUT, "rad", "vehicle heading"),

@@ -3,12 +3,13 @@
 from ...conventions import FAILED_NONE, FAILED_PORT, MAX_SUBSTEPS, saturate
 from .model import MedusaParams, PlantConditions, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
-from ...fmi_slave import INPUT, PARAMETER, Port, parameter_ports
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port, parameter_ports
+from ...terminals import MEDUSA_HOMING
 
 
-class MedusaPlant(Fmi2Slave):
+class MedusaPlant(CheckedSlave):
     description = "MEDUSA class AUV, 3-DOF surface dynamics with two stern thrusters (Cerrada et al. 2024, eqs. 1-13)"
+    terminals = (MEDUSA_HOMING,)
     ports = (
         Port("a_port", INPUT, "%", "portside thruster command, percent of n_max"),
         Port("a_starboard", INPUT, "%", "starboard thruster command, percent of n_max"),

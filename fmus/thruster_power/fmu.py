@@ -1,12 +1,11 @@
 """ThrusterPower FMU: the L-model power of one stern thruster (model.py) and its energy."""
 
 from .model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
-from ...fmi_slave import INPUT, OUTPUT, Port, parameter_ports
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, INPUT, OUTPUT, Port, parameter_ports
 
 
 
-class ThrusterPower(Fmi2Slave):
+class ThrusterPower(CheckedSlave):
     description = "Electrical power of a MEDUSA stern thruster, Häusler's L-model (Cerrada et al. 2024, eqs. 27-34)"
     ports = (
         Port("a", INPUT, "%", "thruster command, percent of n_max"),

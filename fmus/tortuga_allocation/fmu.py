@@ -2,14 +2,15 @@
 
 
 from .model import VECTORED, TortugaParams, allocate
-from ...fmi_slave import INPUT, OUTPUT, Port, parameter_ports
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, INPUT, OUTPUT, Port, parameter_ports
+from ...terminals import TORTUGA_STEERING
 
 _ALL_INPUTS = ("tau_x", "tau_y", "tau_n", "alpha_1", "alpha_2", "alpha_3", "alpha_4")
 
 
-class TortugaAllocation(Fmi2Slave):
+class TortugaAllocation(CheckedSlave):
     description = "Tortuga thrust allocation f = T+ tau (eq. 13) with interaction compensation and saturation"
+    terminals = (TORTUGA_STEERING,)
     ports = (
         Port("tau_x", INPUT, "N", "demanded surge force"),
         Port("tau_y", INPUT, "N", "demanded sway force"),

@@ -3,12 +3,11 @@
 from .model import TortugaPlantParams, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
 from ...conventions import MAX_SUBSTEPS
-from ...fmi_slave import INPUT, PARAMETER, Port, parameter_ports
-from ...fmi_slave import CheckedSlave as Fmi2Slave
+from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port, parameter_ports
 
 
 
-class TortugaPlant(Fmi2Slave):
+class TortugaPlant(CheckedSlave):
     description = "Tortuga ROV, horizontal 3-DOF dynamics M nu_dot + D(nu) nu = tau (assumed parameters)"
     ports = (
         Port("F_x", INPUT, "N", "surge force in the body frame"),

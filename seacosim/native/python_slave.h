@@ -1,0 +1,668 @@
+/* What the FMI 2.0 and FMI 3.0 binaries of the seacosim FMUs share (fmi2_python.c, fmi3_python.c):
+ * running an FMU's Python slave class (resources/, Python) for any host. Each binary defines
+ * `struct Host` (how to reach its host's logger) and `host_log` before including this file, and
+ * exports its standard's functions as thin calls of what is here.
+ *
+ * - the slave module is imported once per process (from resources/, which is then taken off
+ *   sys.path again); later instances reuse it, so a host may free an instance, delete its
+ *   folder and instantiate from a fresh one as often as it likes;
+ * - a missing or broken bundle, a wrong GUID / instantiation token or a failing slave
+ *   constructor make instantiation return NULL with the reason logged;
+ * - a Python exception in any call is logged with its message and gives Error (never Fatal),
+ *   and the instance stays usable; the slave's checks of FMI's rules (fmi_slave.py) raise
+ *   CallError, logged as the reason itself;
+ * - a NULL instance, or a pointer that is not a live instance of this library (freed, say),
+ *   gives Error; so does an FMU state pointer that is not a live state made by a seacosim FMU;
+ * - a host without Python (a C program) needs no LD_PRELOAD: libpython (recorded at build time
+ *   in resources/loader.txt, or $SEACOSIM_LIBPYTHON) is loaded and initialised as the
+ *   interpreter recorded there (or $SEACOSIM_PYTHON), so that its environment's packages
+ *   (numpy, ...) are found.
+ *
+ * Python is called through symbols looked up at run time (the stable C API), so neither binary
+ * has a link to libpython or needs Python headers, and both work with any Python 3.8+. Linux only.
+ * The statuses are FMI 2.0's and FMI 3.0's common codes: OK 0, Warning 1, Discard 2, Error 3.
+ */
+#ifndef SEACOSIM_PYTHON_SLAVE_H
+#define SEACOSIM_PYTHON_SLAVE_H
+
+#include <dlfcn.h>
+#include <limits.h>
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdbool.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <wchar.h>
+
+#define EXPORT __attribute__((visibility("default")))
+
+#define STATUS_OK 0
+#define STATUS_WARNING 1
+#define STATUS_DISCARD 2
+#define STATUS_ERROR 3
+#define STATUS_FATAL 4
+
+typedef struct Host Host;
+static void host_log(const Host* host, const char* instance, int status, const char* category, const char* message);
+
+/* ---- the Python C API, looked up once the process has a Python ---- */
+typedef struct _object PyObject;
+typedef long Py_ssize_t;
+#define PY_FUNCTIONS(X)                                                               \
+    X(int, Py_IsInitialized, (void))                                                  \
+    X(int, PyGILState_Ensure, (void))                                                 \
+    X(void, PyGILState_Release, (int))                                                \
+    X(PyObject*, PyImport_ImportModule, (const char*))                                \
+    X(PyObject*, PySys_GetObject, (const char*))                                      \
+    X(int, PyList_Insert, (PyObject*, Py_ssize_t, PyObject*))                         \
+    X(PyObject*, PyList_New, (Py_ssize_t))                                            \
+    X(int, PyList_SetItem, (PyObject*, Py_ssize_t, PyObject*))                        \
+    X(Py_ssize_t, PySequence_Index, (PyObject*, PyObject*))                           \
+    X(int, PySequence_DelItem, (PyObject*, Py_ssize_t))                               \
+    X(PyObject*, PySequence_GetItem, (PyObject*, Py_ssize_t))                         \
+    X(Py_ssize_t, PySequence_Size, (PyObject*))                                       \
+    X(PyObject*, PyUnicode_DecodeFSDefault, (const char*))                            \
+    X(PyObject*, PyUnicode_FromString, (const char*))                                 \
+    X(const char*, PyUnicode_AsUTF8, (PyObject*))                                     \
+    X(PyObject*, PyObject_GetAttrString, (PyObject*, const char*))                    \
+    X(int, PyObject_HasAttrString, (PyObject*, const char*))                          \
+    X(PyObject*, PyObject_Call, (PyObject*, PyObject*, PyObject*))                    \
+    X(PyObject*, PyObject_CallMethod, (PyObject*, const char*, const char*, ...))    \
+    X(PyObject*, PyObject_Str, (PyObject*))                                           \
+    X(int, PyObject_IsTrue, (PyObject*))                                              \
+    X(PyObject*, PyTuple_New, (Py_ssize_t))                                           \
+    X(PyObject*, PyDict_New, (void))                                                  \
+    X(int, PyDict_SetItemString, (PyObject*, const char*, PyObject*))                 \
+    X(PyObject*, PyLong_FromLong, (long))                                             \
+    X(PyObject*, PyLong_FromUnsignedLong, (unsigned long))                            \
+    X(long, PyLong_AsLong, (PyObject*))                                               \
+    X(PyObject*, PyFloat_FromDouble, (double))                                        \
+    X(double, PyFloat_AsDouble, (PyObject*))                                          \
+    X(PyObject*, PyBool_FromLong, (long))                                             \
+    X(int, PySequence_Check, (PyObject*))                                             \
+    X(PyObject*, PyBytes_FromStringAndSize, (const char*, Py_ssize_t))                \
+    X(int, PyBytes_AsStringAndSize, (PyObject*, char**, Py_ssize_t*))                 \
+    X(PyObject*, PyErr_Occurred, (void))                                              \
+    X(void, PyErr_Fetch, (PyObject**, PyObject**, PyObject**))                        \
+    X(void, PyErr_Clear, (void))                                                      \
+    X(void, Py_IncRef, (PyObject*))                                                   \
+    X(void, Py_DecRef, (PyObject*))
+#define PY_POINTER(ret, name, params) static ret(*py_##name) params;
+PY_FUNCTIONS(PY_POINTER)
+static PyObject* py_None;
+
+static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+
+/* ---- one FMU instance ---- */
+#define INSTANCE_MAGIC 0x5EAC1A57u /* set while the instance lives: a freed or foreign pointer is refused */
+typedef struct {
+    unsigned magic;
+    PyObject* slave;    /* the slave instance (a CheckedSlave with its FMI binding) */
+    PyObject* cls;      /* its class, to build a fresh instance at Reset */
+    PyObject* strings;  /* the values of the last GetString, kept alive until the next one */
+    struct Host host;
+    char name[256];
+    char resources[PATH_MAX];
+    int visible;
+} Instance;
+
+/* An FMU state: the slave's state object (a Python dict naming its FMU) behind a tag, so that
+ * a pointer that is no state of these FMUs (freed, or another tool's) is refused, not used. */
+#define STATE_MAGIC 0x5EAC57A7u
+typedef struct {
+    unsigned magic;
+    PyObject* value;
+} State;
+
+static void log_error(const Host* host, const char* instance, const char* fmt, ...) {
+    char message[4 * PATH_MAX];
+    va_list args;
+    va_start(args, fmt);
+    vsnprintf(message, sizeof message, fmt, args);
+    va_end(args);
+    host_log(host, instance ? instance : "", STATUS_ERROR, "logStatusError", message);
+}
+
+/* ---- bundle checks ---- */
+
+/* The folder a resource URI names, decoded; 0 if it is not a local file URI. */
+static int uri_to_path(const char* uri, char* path, size_t size) {
+    const char* p = uri;
+    if (strncmp(p, "file:", 5) == 0) {
+        p += 5;
+        if (strncmp(p, "//", 2) == 0) {
+            p += 2;
+            if (strncmp(p, "localhost/", 10) == 0) p += 9;
+            else if (*p != '/') return 0; /* file://otherhost/... */
+        }
+    }
+    if (*p != '/') return 0;
+    size_t n = 0;
+    for (; *p && n + 1 < size; ++p) {
+        if (*p == '%') {
+            char hex[3] = {p[1], p[1] ? p[2] : 0, 0}, *end;
+            long c = strtol(hex, &end, 16);
+            if (end != hex + 2 || c == 0) return 0;
+            path[n++] = (char)c;
+            p += 2;
+        } else {
+            path[n++] = *p;
+        }
+    }
+    if (*p) return 0; /* too long */
+    while (n > 1 && path[n - 1] == '/') --n;
+    path[n] = 0;
+    return 1;
+}
+
+/* Value of `key=` in resources/loader.txt (written by the build), or "" if absent. */
+static void setting(const char* resources, const char* key, char* value, size_t size) {
+    char file[PATH_MAX + 32], line[PATH_MAX + 64];
+    size_t k = strlen(key);
+    value[0] = 0;
+    snprintf(file, sizeof file, "%s/loader.txt", resources);
+    FILE* f = fopen(file, "r");
+    if (!f) return;
+    while (fgets(line, sizeof line, f)) {
+        line[strcspn(line, "\r\n")] = 0;
+        if (strncmp(line, key, k) == 0 && line[k] == '=') {
+            snprintf(value, size, "%s", line + k + 1);
+            break;
+        }
+    }
+    fclose(f);
+}
+
+static int is_file(const char* path) {
+    struct stat s;
+    return stat(path, &s) == 0 && S_ISREG(s.st_mode);
+}
+
+/* ---- Python ---- */
+
+static int resolve_python(void) {
+#define PY_RESOLVE(ret, name, params) \
+    if (!(py_##name = (ret(*) params)dlsym(RTLD_DEFAULT, #name))) return 0;
+    PY_FUNCTIONS(PY_RESOLVE)
+    py_None = (PyObject*)dlsym(RTLD_DEFAULT, "_Py_NoneStruct");
+    return py_None != NULL;
+}
+
+/* Make sure the process has an initialised Python whose GIL is free; 0 with a logged reason if not. */
+static int ensure_python(const char* resources, const Host* host, const char* instance) {
+    char python[PATH_MAX], libpython[PATH_MAX];
+    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) { /* a host without Python: load the recorded libpython */
+        setting(resources, "libpython", libpython, sizeof libpython);
+        if (getenv("SEACOSIM_LIBPYTHON")) snprintf(libpython, sizeof libpython, "%s", getenv("SEACOSIM_LIBPYTHON"));
+        if (!libpython[0]) {
+            log_error(host, instance, "this host has no Python and the FMU names no libpython (built with a static "
+                                      "Python): set SEACOSIM_LIBPYTHON to a libpython3 shared library");
+            return 0;
+        }
+        if (!dlopen(libpython, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE)) {
+            log_error(host, instance, "cannot load libpython %s (set SEACOSIM_LIBPYTHON): %s", libpython, dlerror());
+            return 0;
+        }
+    }
+    if (!py_PyObject_CallMethod && !resolve_python()) {
+        log_error(host, instance, "the process's libpython lacks part of the Python C API this FMU calls");
+        return 0;
+    }
+    if (py_Py_IsInitialized()) return 1;
+    /* the interpreter's path decides its prefix, so that a virtual environment's packages are found */
+    setting(resources, "python", python, sizeof python);
+    if (getenv("SEACOSIM_PYTHON")) snprintf(python, sizeof python, "%s", getenv("SEACOSIM_PYTHON"));
+    wchar_t* (*decode)(const char*, size_t*) = (wchar_t * (*)(const char*, size_t*)) dlsym(RTLD_DEFAULT, "Py_DecodeLocale");
+    void (*set_program_name)(const wchar_t*) = (void (*)(const wchar_t*))dlsym(RTLD_DEFAULT, "Py_SetProgramName");
+    void (*initialize)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "Py_InitializeEx");
+    void* (*save_thread)(void) = (void* (*)(void))dlsym(RTLD_DEFAULT, "PyEval_SaveThread");
+    if (!initialize || !save_thread) {
+        log_error(host, instance, "the loaded libpython lacks Py_InitializeEx or PyEval_SaveThread");
+        return 0;
+    }
+    if (python[0] && decode && set_program_name) {
+        static wchar_t* program; /* Python keeps the pointer */
+        program = decode(python, NULL);
+        if (program) set_program_name(program);
+    }
+    initialize(0); /* 0: leave the host's signal handlers alone */
+    save_thread(); /* every call below takes the GIL with PyGILState_Ensure */
+    return 1;
+}
+
+/* Log the pending Python exception (GIL held) and clear it. */
+static void log_exception(const Host* host, const char* instance, const char* where) {
+    PyObject *type, *value, *traceback;
+    py_PyErr_Fetch(&type, &value, &traceback);
+    PyObject* text = value ? py_PyObject_Str(value) : NULL;
+    PyObject* type_name = type ? py_PyObject_GetAttrString(type, "__name__") : NULL;
+    const char* message = text ? py_PyUnicode_AsUTF8(text) : NULL;
+    const char* kind = type_name ? py_PyUnicode_AsUTF8(type_name) : NULL;
+    if (kind && strcmp(kind, "CallError") == 0) /* fmi_slave.CallError: the reason, already a sentence */
+        log_error(host, instance, "%s: %s", where, message ? message : "");
+    else
+        log_error(host, instance, "%s failed: %s: %s", where, kind ? kind : "exception", message ? message : "");
+    py_PyErr_Clear();
+    PyObject* objects[] = {text, type_name, type, value, traceback};
+    for (size_t i = 0; i < sizeof objects / sizeof *objects; ++i)
+        if (objects[i]) py_Py_DecRef(objects[i]);
+}
+
+/* Forward the slave's queued log messages to the host (GIL held). */
+static void flush_log(Instance* inst) {
+    PyObject* queue = py_PyObject_GetAttrString(inst->slave, "log_queue");
+    if (!queue) {
+        py_PyErr_Clear();
+        return;
+    }
+    Py_ssize_t n = py_PySequence_Size(queue);
+    for (Py_ssize_t i = 0; i < n; ++i) {
+        PyObject* entry = py_PySequence_GetItem(queue, i);
+        PyObject* msg = entry ? py_PyObject_GetAttrString(entry, "msg") : NULL;
+        PyObject* category = entry ? py_PyObject_GetAttrString(entry, "category") : NULL;
+        PyObject* status = entry ? py_PyObject_GetAttrString(entry, "status") : NULL;
+        PyObject* msg_text = msg ? py_PyObject_Str(msg) : NULL;
+        PyObject* category_text = category && category != py_None ? py_PyObject_Str(category) : NULL;
+        const char* m = msg_text ? py_PyUnicode_AsUTF8(msg_text) : NULL;
+        const char* c = category_text ? py_PyUnicode_AsUTF8(category_text) : NULL;
+        long s = status ? py_PyLong_AsLong(status) : STATUS_OK;
+        if (py_PyErr_Occurred()) py_PyErr_Clear();
+        if (m) host_log(&inst->host, inst->name, s >= STATUS_OK && s <= STATUS_FATAL ? (int)s : STATUS_ERROR,
+                        c ? c : "", m);
+        PyObject* objects[] = {category_text, msg_text, status, category, msg, entry};
+        for (size_t k = 0; k < sizeof objects / sizeof *objects; ++k)
+            if (objects[k]) py_Py_DecRef(objects[k]);
+    }
+    if (n > 0) {
+        PyObject* cleared = py_PyObject_CallMethod(queue, "clear", NULL);
+        if (cleared) py_Py_DecRef(cleared);
+        else py_PyErr_Clear();
+    }
+    py_Py_DecRef(queue);
+}
+
+/* Import the slave module from resources/ (once per process) and return its slave class. */
+static PyObject* slave_class(const char* resources, const char* module, const char* class_name) {
+    PyObject* path = py_PySys_GetObject("path"); /* borrowed */
+    PyObject* folder = py_PyUnicode_DecodeFSDefault(resources);
+    PyObject* cls = NULL;
+    if (!path || !folder || py_PyList_Insert(path, 0, folder) != 0) goto done;
+    PyObject* mod = py_PyImport_ImportModule(module);
+    Py_ssize_t at = py_PySequence_Index(path, folder); /* the import is done: take the folder off again */
+    if (at >= 0) py_PySequence_DelItem(path, at);
+    if (mod) {
+        if (py_PyErr_Occurred()) py_PyErr_Clear();
+        cls = py_PyObject_GetAttrString(mod, class_name);
+        py_Py_DecRef(mod);
+    }
+done:
+    if (folder) py_Py_DecRef(folder);
+    return cls;
+}
+
+static PyObject* new_slave(Instance* inst) {
+    PyObject* args = py_PyTuple_New(0);
+    PyObject* kwargs = py_PyDict_New();
+    PyObject* name = py_PyUnicode_FromString(inst->name);
+    PyObject* resources = py_PyUnicode_DecodeFSDefault(inst->resources);
+    PyObject* visible = py_PyBool_FromLong(inst->visible);
+    PyObject* slave = NULL;
+    if (args && kwargs && name && resources && visible && py_PyDict_SetItemString(kwargs, "instance_name", name) == 0 &&
+        py_PyDict_SetItemString(kwargs, "resources", resources) == 0 &&
+        py_PyDict_SetItemString(kwargs, "visible", visible) == 0)
+        slave = py_PyObject_Call(inst->cls, args, kwargs);
+    PyObject* objects[] = {args, kwargs, name, resources, visible};
+    for (size_t i = 0; i < sizeof objects / sizeof *objects; ++i)
+        if (objects[i]) py_Py_DecRef(objects[i]);
+    return slave;
+}
+
+/* A new instance of the FMU whose resources folder is `resources` (a local path), or NULL with
+ * the reason logged: its loader.txt names the slave (module:Class) and the token (GUID) the
+ * host must give. */
+static Instance* instantiate(const Host* host, const char* name, const char* token, const char* resources,
+                             int visible, const char* token_name) {
+    char file[PATH_MAX + 600], slave[512], expected[128];
+    setting(resources, "slave", slave, sizeof slave); /* module:Class */
+    char* colon = strchr(slave, ':');
+    if (!colon) {
+        log_error(host, name, "%s/loader.txt is missing or names no slave: the FMU's resources folder is not there "
+                              "or incomplete", resources);
+        return NULL;
+    }
+    *colon = 0;
+    snprintf(file, sizeof file, "%s/%s.py", resources, slave);
+    if (!is_file(file)) {
+        log_error(host, name, "the FMU's slave module %s is missing", file);
+        return NULL;
+    }
+    setting(resources, "guid", expected, sizeof expected);
+    if (token && strcmp(token, expected) != 0) {
+        log_error(host, name, "%s %s does not match this FMU's %s", token_name, token, expected);
+        return NULL;
+    }
+    Instance* inst = calloc(1, sizeof *inst);
+    if (!inst) return NULL;
+    inst->magic = INSTANCE_MAGIC;
+    if (host) inst->host = *host;
+    snprintf(inst->name, sizeof inst->name, "%s", name ? name : "");
+    snprintf(inst->resources, sizeof inst->resources, "%s", resources);
+    inst->visible = visible;
+    pthread_mutex_lock(&lock);
+    int ready = ensure_python(resources, host, name);
+    pthread_mutex_unlock(&lock);
+    if (!ready) {
+        free(inst);
+        return NULL;
+    }
+    int gil = py_PyGILState_Ensure();
+    inst->cls = slave_class(resources, slave, colon + 1);
+    inst->slave = inst->cls ? new_slave(inst) : NULL;
+    if (!inst->slave) {
+        log_exception(host, name, "loading the FMU's Python slave");
+        if (inst->cls) py_Py_DecRef(inst->cls);
+        py_PyGILState_Release(gil);
+        free(inst);
+        return NULL;
+    }
+    flush_log(inst);
+    py_PyGILState_Release(gil);
+    return inst;
+}
+
+static void free_instance(void* c) {
+    Instance* inst = c;
+    if (!inst || inst->magic != INSTANCE_MAGIC) return;
+    inst->magic = 0;
+    int gil = py_PyGILState_Ensure();
+    flush_log(inst);
+    PyObject* objects[] = {inst->slave, inst->cls, inst->strings};
+    for (size_t i = 0; i < sizeof objects / sizeof *objects; ++i)
+        if (objects[i]) py_Py_DecRef(objects[i]);
+    py_PyGILState_Release(gil);
+    free(inst);
+}
+
+/* The status of a slave call from its result (a new reference, released here; NULL: the
+ * exception is logged), after its log messages went to the host (GIL held). */
+static int finish(Instance* inst, PyObject* result, const char* where) {
+    int status = STATUS_OK;
+    if (!result) {
+        log_exception(&inst->host, inst->name, where);
+        status = STATUS_ERROR;
+    } else {
+        py_Py_DecRef(result);
+    }
+    flush_log(inst);
+    return status;
+}
+
+static int live(void* c) { return c && ((Instance*)c)->magic == INSTANCE_MAGIC; }
+
+#define GUARD(c)                              \
+    Instance* inst = (c);                     \
+    if (!live(inst)) return STATUS_ERROR;     \
+    int gil = py_PyGILState_Ensure();
+#define RETURN(status)               \
+    do {                             \
+        int s_ = (status);           \
+        py_PyGILState_Release(gil);  \
+        return s_;                   \
+    } while (0)
+
+static int call_slave(void* c, const char* method, const char* where) {
+    GUARD(c)
+    RETURN(finish(inst, py_PyObject_CallMethod(inst->slave, method, NULL), where));
+}
+
+static int reset(void* c, const char* where) {
+    GUARD(c)
+    PyObject* fresh = new_slave(inst);
+    if (!fresh) {
+        log_exception(&inst->host, inst->name, where);
+        RETURN(STATUS_ERROR);
+    }
+    flush_log(inst);
+    py_Py_DecRef(inst->slave);
+    inst->slave = fresh;
+    RETURN(STATUS_OK);
+}
+
+/* doStep: OK, or Discard for a step undone or refused for a bad value (the slave returns False,
+ * or an FMI 3.0 step result whose status says so); *terminate from the result's
+ * terminateSimulation where it has one. */
+static int do_step(void* c, double t, double h, int* terminate, const char* where) {
+    GUARD(c)
+    PyObject* result = py_PyObject_CallMethod(inst->slave, "do_step", "(dd)", t, h);
+    if (!result) RETURN(finish(inst, NULL, where));
+    int status = STATUS_OK;
+    if (py_PyObject_HasAttrString(result, "status")) {
+        PyObject* value = py_PyObject_GetAttrString(result, "status");
+        PyObject* stop = py_PyObject_GetAttrString(result, "terminateSimulation");
+        status = value ? (int)py_PyLong_AsLong(value) : STATUS_ERROR;
+        if (terminate) *terminate = stop && py_PyObject_IsTrue(stop) == 1;
+        if (value) py_Py_DecRef(value);
+        if (stop) py_Py_DecRef(stop);
+        if (py_PyErr_Occurred()) status = finish(inst, NULL, where);
+    } else {
+        status = py_PyObject_IsTrue(result) == 1 ? STATUS_OK : STATUS_DISCARD;
+        if (terminate) *terminate = 0;
+    }
+    py_Py_DecRef(result);
+    flush_log(inst);
+    RETURN(status);
+}
+
+/* ---- values: `kind` is the C type of the host's array ---- */
+
+enum kind { FLOAT64, INT32, BOOL_INT, BOOL_BYTE, STRING };
+
+static PyObject* references(const unsigned int vr[], size_t n) {
+    PyObject* list = py_PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; list && i < n; ++i) py_PyList_SetItem(list, (Py_ssize_t)i, py_PyLong_FromUnsignedLong(vr[i]));
+    return list;
+}
+
+static int get_values(void* c, const unsigned int vr[], size_t n, enum kind kind, void* out, const char* method,
+                      const char* where) {
+    GUARD(c)
+    if (n && (!vr || !out)) {
+        log_error(&inst->host, inst->name, "%s: NULL value reference or value array for %zu values", where, n);
+        RETURN(STATUS_ERROR);
+    }
+    PyObject* refs = references(vr, n);
+    PyObject* values = refs ? py_PyObject_CallMethod(inst->slave, method, "(O)", refs) : NULL;
+    if (refs) py_Py_DecRef(refs);
+    if (!values) RETURN(finish(inst, NULL, where));
+    if (kind == STRING) { /* the strings stay valid until the next GetString */
+        if (inst->strings) py_Py_DecRef(inst->strings);
+        inst->strings = values;
+        py_Py_IncRef(values);
+    }
+    int status = py_PySequence_Check(values) && py_PySequence_Size(values) == (Py_ssize_t)n ? STATUS_OK : STATUS_ERROR;
+    if (status != STATUS_OK) {
+        if (py_PyErr_Occurred()) py_PyErr_Clear();
+        log_error(&inst->host, inst->name, "%s: the slave did not return %zu values", where, n);
+    }
+    for (size_t i = 0; status == STATUS_OK && i < n; ++i) {
+        PyObject* v = py_PySequence_GetItem(values, (Py_ssize_t)i);
+        if (kind == FLOAT64) ((double*)out)[i] = py_PyFloat_AsDouble(v);
+        else if (kind == INT32) ((int*)out)[i] = (int)py_PyLong_AsLong(v);
+        else if (kind == BOOL_INT) ((int*)out)[i] = py_PyObject_IsTrue(v) == 1;
+        else if (kind == BOOL_BYTE) ((bool*)out)[i] = py_PyObject_IsTrue(v) == 1;
+        else ((const char**)out)[i] = py_PyUnicode_AsUTF8(v); /* owned by inst->strings */
+        if (v) py_Py_DecRef(v);
+        if (py_PyErr_Occurred()) status = finish(inst, NULL, where);
+    }
+    py_Py_DecRef(values);
+    flush_log(inst);
+    RETURN(status);
+}
+
+static int set_values(void* c, const unsigned int vr[], size_t n, enum kind kind, const void* in, const char* method,
+                      const char* where) {
+    GUARD(c)
+    if (n && (!vr || !in)) {
+        log_error(&inst->host, inst->name, "%s: NULL value reference or value array for %zu values", where, n);
+        RETURN(STATUS_ERROR);
+    }
+    PyObject* refs = references(vr, n);
+    PyObject* values = py_PyList_New((Py_ssize_t)n);
+    for (size_t i = 0; values && i < n; ++i) {
+        const char* text = kind == STRING ? ((const char* const*)in)[i] : NULL;
+        PyObject* v = kind == FLOAT64     ? py_PyFloat_FromDouble(((const double*)in)[i])
+                      : kind == INT32     ? py_PyLong_FromLong(((const int*)in)[i])
+                      : kind == BOOL_INT  ? py_PyBool_FromLong(((const int*)in)[i] != 0)
+                      : kind == BOOL_BYTE ? py_PyBool_FromLong(((const bool*)in)[i])
+                                          : py_PyUnicode_FromString(text ? text : "");
+        py_PyList_SetItem(values, (Py_ssize_t)i, v);
+    }
+    PyObject* result = refs && values ? py_PyObject_CallMethod(inst->slave, method, "(OO)", refs, values) : NULL;
+    if (refs) py_Py_DecRef(refs);
+    if (values) py_Py_DecRef(values);
+    RETURN(finish(inst, result, where));
+}
+
+/* ---- FMU state: the slave's state object, held as a Python reference in a tagged State ---- */
+
+/* The State behind a host's pointer, or NULL with the reason logged (GIL held or not needed). */
+static State* live_state(Instance* inst, void* pointer, const char* where) {
+    State* state = pointer;
+    if (!state || state->magic != STATE_MAGIC || !state->value) {
+        log_error(&inst->host, inst->name, "%s: %p is not a live FMU state of a seacosim FMU (NULL, freed, "
+                                           "or made by another FMU)", where, pointer);
+        return NULL;
+    }
+    return state;
+}
+
+/* Put `value` (a new reference) into *pointer: a new State, or the given one overwritten as
+ * FMI asks; Error with the reason logged if *pointer is not one of ours. */
+static int hand_out(Instance* inst, void** pointer, PyObject* value, const char* where) {
+    State* state = *pointer ? live_state(inst, *pointer, where) : calloc(1, sizeof(State));
+    if (!state) {
+        py_Py_DecRef(value);
+        return STATUS_ERROR;
+    }
+    if (state->value) py_Py_DecRef(state->value);
+    state->magic = STATE_MAGIC;
+    state->value = value;
+    *pointer = state;
+    return STATUS_OK;
+}
+
+static int get_state(void* c, void** state, const char* where) {
+    GUARD(c)
+    if (!state) {
+        log_error(&inst->host, inst->name, "%s: NULL pointer for the state", where);
+        RETURN(STATUS_ERROR);
+    }
+    PyObject* result = py_PyObject_CallMethod(inst->slave, "_get_fmu_state", NULL);
+    if (!result) RETURN(finish(inst, NULL, where));
+    flush_log(inst);
+    RETURN(hand_out(inst, state, result, where));
+}
+
+static int set_state(void* c, void* pointer, const char* where) {
+    GUARD(c)
+    State* state = live_state(inst, pointer, where);
+    if (!state) RETURN(STATUS_ERROR);
+    RETURN(finish(inst, py_PyObject_CallMethod(inst->slave, "_set_fmu_state", "(O)", state->value), where));
+}
+
+static int free_state(void* c, void** pointer, const char* where) {
+    GUARD(c)
+    if (!pointer || !*pointer) RETURN(STATUS_OK); /* nothing to free */
+    State* state = live_state(inst, *pointer, where);
+    if (!state) RETURN(STATUS_ERROR);
+    py_Py_DecRef(state->value);
+    state->magic = 0;
+    state->value = NULL;
+    free(state);
+    *pointer = NULL;
+    RETURN(STATUS_OK);
+}
+
+/* The serialized state (a new reference to bytes), or NULL with the reason logged. */
+static PyObject* state_bytes(Instance* inst, void* pointer, const char* where) {
+    State* state = live_state(inst, pointer, where);
+    PyObject* bytes = state ? py_PyObject_CallMethod(inst->slave, "_fmu_state_to_bytes", "(O)", state->value) : NULL;
+    if (state && !bytes) finish(inst, NULL, where);
+    return bytes;
+}
+
+/* Serialize `state` into out[size], or (size_only) its size into *needed. */
+static int serialize_state(void* c, void* state, char out[], size_t size, size_t* needed, int size_only,
+                           const char* where) {
+    GUARD(c)
+    if (size_only ? !needed : !out) {
+        log_error(&inst->host, inst->name, "%s: NULL %s", where, size_only ? "pointer for the size" : "buffer");
+        RETURN(STATUS_ERROR);
+    }
+    PyObject* bytes = state_bytes(inst, state, where);
+    char* data;
+    Py_ssize_t n;
+    if (!bytes) RETURN(STATUS_ERROR);
+    if (py_PyBytes_AsStringAndSize(bytes, &data, &n) != 0) {
+        py_Py_DecRef(bytes);
+        RETURN(finish(inst, NULL, where));
+    }
+    if (!size_only && (size_t)n > size) {
+        py_Py_DecRef(bytes);
+        log_error(&inst->host, inst->name, "%s: the state needs %zd bytes, the buffer has %zu (the state's "
+                                           "serialized size)", where, n, size);
+        RETURN(STATUS_ERROR);
+    }
+    if (size_only) *needed = (size_t)n;
+    else memcpy(out, data, (size_t)n);
+    py_Py_DecRef(bytes);
+    flush_log(inst);
+    RETURN(STATUS_OK);
+}
+
+static int deserialize_state(void* c, const char in[], size_t size, void** state, const char* where) {
+    GUARD(c)
+    if (!in || !state) {
+        log_error(&inst->host, inst->name, "%s: NULL %s", where, in ? "pointer for the state" : "bytes");
+        RETURN(STATUS_ERROR);
+    }
+    PyObject* bytes = py_PyBytes_FromStringAndSize(in, (Py_ssize_t)size);
+    PyObject* result = bytes ? py_PyObject_CallMethod(inst->slave, "_fmu_state_from_bytes", "(O)", bytes) : NULL;
+    if (bytes) py_Py_DecRef(bytes);
+    if (!result) RETURN(finish(inst, NULL, where));
+    flush_log(inst);
+    RETURN(hand_out(inst, state, result, where));
+}
+
+/* ---- status queries: the slave keeps its time and whether it can go on (a restored FMU
+ *      state brings its own) ---- */
+
+static int slave_time(void* c, double* t, const char* where) {
+    GUARD(c)
+    PyObject* time = py_PyObject_GetAttrString(inst->slave, "time");
+    double value = time ? py_PyFloat_AsDouble(time) : 0.0;
+    if (time) py_Py_DecRef(time);
+    if (py_PyErr_Occurred()) RETURN(finish(inst, NULL, where));
+    *t = value;
+    RETURN(STATUS_OK);
+}
+
+__attribute__((unused)) static int slave_terminated(void* c, int* terminated, const char* where) {
+    GUARD(c)
+    PyObject* result = py_PyObject_CallMethod(inst->slave, "_terminated_status", NULL);
+    if (!result) RETURN(finish(inst, NULL, where));
+    *terminated = py_PyObject_IsTrue(result) == 1;
+    py_Py_DecRef(result);
+    RETURN(STATUS_OK);
+}
+
+static int unsupported(void* c, const char* what) {
+    if (!live(c)) return STATUS_ERROR;
+    Instance* inst = c;
+    log_error(&inst->host, inst->name, "%s is not supported by this FMU", what);
+    return STATUS_ERROR;
+}
+
+#endif
