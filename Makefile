@@ -25,4 +25,4 @@ bench: fmus
 	for script in bench/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
 clean:
-	rm -rf $(VENV) results build/fmus build/systems
+	rm -rf $(VENV) results build/fmus build/fmus3 build/systems

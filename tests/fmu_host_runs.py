@@ -9,7 +9,7 @@ python THIS cycles FMU_DIR CYCLES WARMUP
     manage folders differently from ours do: CYCLES rounds, each running every FMU of FMU_DIR
     once (one instantiate / step / free / delete cycle each), interleaved, alternately through fmpy's
 simulate_fmu (which extracts to a temporary folder and deletes it afterwards) and through
-FMU2Slave on a folder this script extracts and deletes. Prints one JSON object: the number of
+fmpy's FMU2Slave or FMU3Slave on a folder this script extracts and deletes. Prints one JSON object: the number of
 FMU runs, the failures, whether every run of an FMU gave the same outputs, and the RSS growth
 per round and per FMU cycle, measured over CYCLES rounds after WARMUP rounds (the allocator's
 and numba's own warm-up).
@@ -40,12 +40,19 @@ def through_simulate_fmu(fmu, model):
     return [float(v) for v in result[-1]][1:]
 
 
-def through_fmu2slave(fmu, model, log=None):
+def through_slave(fmu, model, log=None):
+    """A short run through FMU2Slave, or FMU3Slave behind the master's FMI 2.0 calls (Fmi3Slave)."""
     folder = extract(str(fmu))
     try:
-        slave = FMU2Slave(guid=model.guid, unzipDirectory=folder, modelIdentifier=model.coSimulation.modelIdentifier,
-                          instanceName="cycle")
-        if log is None:
+        fmi3 = model.fmiVersion.startswith("3")
+        if fmi3:  # here only: the hosts of other environments run FMI 2.0 FMUs without seacosim
+            from seacosim.orchestration.fmi3_slave import Fmi3Slave
+        slave = (Fmi3Slave if fmi3 else FMU2Slave)(guid=model.guid, unzipDirectory=folder,
+                                                   modelIdentifier=model.coSimulation.modelIdentifier,
+                                                   instanceName="cycle")
+        if fmi3:
+            slave.instantiate(lambda status, message: log is not None and log.append(message))
+        elif log is None:
             slave.instantiate()
         else:
             slave.instantiate(callbacks=_callbacks(log))
@@ -58,7 +65,8 @@ def through_fmu2slave(fmu, model, log=None):
         slave.exitInitializationMode()
         for i in range(STEPS):
             slave.doStep(currentCommunicationPoint=i * STEP, communicationStepSize=STEP)
-        outputs = [v.valueReference for v in model.modelVariables if v.causality == "output" and v.type == "Real"]
+        outputs = [v.valueReference for v in model.modelVariables
+                   if v.causality == "output" and v.type in ("Real", "Float64")]
         result = list(slave.getReal(outputs))
         slave.terminate()
         slave.freeInstance()
@@ -92,7 +100,7 @@ def once(fmu_dir, names=()):
             continue
         log = []
         try:
-            through_fmu2slave(fmu, read_model_description(str(fmu)), log)
+            through_slave(fmu, read_model_description(str(fmu)), log)
             result[fmu.stem] = "ok"
         except Exception as error:
             result[fmu.stem] = " | ".join(log) or str(error)
@@ -110,7 +118,7 @@ def cycles(fmu_dir, cycles, warmup):
             gc.collect()
             start = rss()
         for k, fmu in enumerate(fmus):
-            how = through_simulate_fmu if (cycle + k) % 2 else through_fmu2slave
+            how = through_simulate_fmu if (cycle + k) % 2 else through_slave
             try:
                 outputs = how(fmu, models[fmu])
             except Exception as error:  # report, keep going: the test names what failed

@@ -47,8 +47,9 @@ def test_fmi3_fmu_validates_and_has_the_fmi2_ports(name, fmus, fmus3):
     assert fmus3[name].parent == fmi3_folder(fmus[name].parent)
     assert validate_fmu(str(fmus3[name])) == []
     two, three = (read_model_description(str(f[name])) for f in (fmus, fmus3))
-    assert three.fmiVersion == "3.0" and three.coSimulation.canGetAndSetFMUState
-    assert three.coSimulation.canSerializeFMUState and not three.coSimulation.needsExecutionTool
+    assert three.fmiVersion == "3.0" and three.coSimulation.canGetAndSetFMUstate
+    assert three.coSimulation.canSerializeFMUstate and not three.coSimulation.needsExecutionTool
+    assert not three.coSimulation.hasEventMode
 
     def ports(model):
         return [(v.name, v.causality, v.variability, value_type(v), v.declaredType and v.declaredType.unit,

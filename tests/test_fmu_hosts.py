@@ -1,6 +1,7 @@
 """The FMUs in hosts other than the project's master: a host that frees them and deletes their
-folders over and over, a C program with no Python of its own, every resource URI form FMI 2.0
-allows, a missing bundle, a wrong GUID, and Python environments that lack numba, scipy or nlopt."""
+folders over and over (FMI 2.0 and FMI 3.0), a C program with no Python of its own, every
+resource URI form FMI 2.0 allows, a missing bundle, a wrong GUID, and Python environments that
+lack numba, scipy or nlopt."""
 
 import json
 import math
@@ -11,11 +12,13 @@ import sys
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from seacosim.components import COMPONENTS
+from seacosim.fmu_build import fmi3_folder
 from seacosim.orchestration.master import Instance, RunError
 from seacosim.orchestration.system import Component
 
@@ -45,6 +48,16 @@ def test_free_delete_and_instantiate_again_200_cycles_in_one_process(fmu_dir):
     # over the nine (59 B with the previous round's bundles): MpcHoming, whose prediction is now
     # read from numba's disk cache, grows about 2 KB per cycle of its own (0 before); the others
     # measure alike with either round's code, slave base class and C library (README)
+    assert result["rss_growth_per_fmu_cycle"] < 4096
+
+
+@pytest.mark.slow
+def test_fmi3_fmus_free_delete_and_instantiate_again_in_one_process(fmu_dir):
+    result = host_run(sys.executable, "cycles", fmi3_folder(fmu_dir), 60, 20)
+    print(f"\n{result['runs']} FMI 3.0 FMU runs in one process: RSS growth {result['rss_growth_per_fmu_cycle']:.0f} B "
+          "per cycle")
+    assert result["failures"] == [] and result["same_outputs"]
+    assert result["runs"] == 80 * len(COMPONENTS) and len(result["fmus"]) == len(COMPONENTS)
     assert result["rss_growth_per_fmu_cycle"] < 4096
 
 
@@ -221,3 +234,70 @@ def test_c_host_gets_null_not_a_crash_for_a_folder_without_resources(c_host, fmu
     wrong = subprocess.run([str(c_host), "instantiate", str(lib), "file:///nowhere/resources", "not-the-guid"],
                            capture_output=True, text=True, env=_c_env())
     assert (wrong.returncode, wrong.stdout.strip()) == (0, "NULL")
+
+
+# ---- an FMI 3.0 C host ----
+
+@pytest.fixture(scope="module")
+def c_host3(tmp_path_factory):
+    if CC is None:
+        pytest.skip("no C compiler (cc or gcc): the C host tests are skipped")
+    exe = tmp_path_factory.mktemp("c_host3") / "fmu3_host"
+    subprocess.run([CC, "-O1", "-Wall", "-o", str(exe), str(HERE / "c_host" / "fmu3_host.c"), "-ldl"], check=True)
+    return exe
+
+
+def _unpacked3(fmu, folder):
+    """(resource path as FMI 3.0 passes it, model, library) of an FMI 3.0 FMU extracted to `folder`."""
+    with zipfile.ZipFile(fmu) as archive:
+        archive.extractall(folder)
+    model = read_model_description(str(fmu))
+    return f"{Path(folder) / 'resources'}/", model, Path(folder) / "binaries/x86_64-linux" / \
+        f"{model.coSimulation.modelIdentifier}.so"
+
+
+def test_fmi3_c_host_runs_plant_and_homing_law_as_the_fmi2_c_host_does(c_host, c_host3, fmus, fmus3, tmp_path):
+    names = ["x", "y", "psi", "a_port", "a_starboard"]
+    steps, h = 3000, 0.1
+    rows = []
+    for host, build in ((c_host, fmus), (c_host3, fmus3)):
+        libs, vrs = [], []
+        for name in ("MedusaPlant", "FourierHoming"):
+            folder = tmp_path / host.name / name
+            if build is fmus:  # FMI 2.0 takes a URI of the folder
+                unpacked, model, lib = _unpacked(build[name], folder)
+                resources = (unpacked / "resources").as_uri()
+            else:
+                resources, model, lib = _unpacked3(build[name], folder)
+            libs += [str(lib), resources, model.guid]
+            vrs += _vrs(model, names)
+        done = subprocess.run([str(host), "loop", *libs, str(steps), str(h), *vrs], capture_output=True, text=True,
+                              env=_c_env())
+        assert done.returncode == 0, done.stderr[-2000:]
+        rows.append(np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()]))
+    assert rows[1].shape == (steps + 1, 6)
+    assert np.all(np.abs(rows[1] - rows[0]) <= 1e-12 * np.maximum(1.0, np.abs(rows[0])))
+
+
+@pytest.mark.parametrize("form", ["native", "no trailing separator", "file URI"])
+def test_fmi3_c_host_instantiates_from_an_awkward_folder(c_host3, fmus3, tmp_path, form):
+    resources, model, lib = _unpacked3(fmus3["MedusaPlant"], tmp_path / "a folder with spaces, ü and 100%")
+    path = {"native": resources, "no trailing separator": resources.rstrip("/"),
+            "file URI": Path(resources).as_uri()}[form]
+    done = subprocess.run([str(c_host3), "instantiate", str(lib), path, model.guid], capture_output=True, text=True,
+                          env=_c_env())
+    assert (done.returncode, done.stdout.strip()) == (0, "instance"), done.stderr[-2000:]
+
+
+def test_fmi3_c_host_gets_null_for_a_wrong_token_and_a_discard_for_nan(c_host3, fmus3, tmp_path):
+    resources, model, lib = _unpacked3(fmus3["MedusaPlant"], tmp_path / "fmu")
+    wrong = subprocess.run([str(c_host3), "instantiate", str(lib), resources, "not-the-token"], capture_output=True,
+                           text=True, env=_c_env())
+    assert (wrong.returncode, wrong.stdout.strip()) == (0, "NULL")
+    assert "instantiation token not-the-token does not match" in wrong.stderr
+    done = subprocess.run([str(c_host3), "nan", str(lib), resources, model.guid, _vrs(model, ["a_port"])[0]],
+                          capture_output=True, text=True, env=_c_env())
+    assert done.returncode == 0, done.stderr[-2000:]
+    # the NaN is not taken (OK, an error logged naming it); the step is discarded, terminateSimulation set
+    assert done.stdout.split() == ["0", "2", "1", "0"]
+    assert "a_port = nan is not a finite number" in done.stderr

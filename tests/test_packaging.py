@@ -67,18 +67,19 @@ def test_installed_wheel_builds_runs_and_validates_from_any_folder(installed, tm
         return done.stdout
 
     run("build")
-    assert sorted(p.stem for p in (work / "build" / "fmus").glob("*.fmu")) == sorted(
-        ["FourierHoming", "MedusaPlant", "MpcHoming", "SwitchingHoming", "ThrusterPower", "TortugaAllocation",
-         "TortugaPlant", "TortugaSteering", "TortugaVelocity"])
+    names = ["FourierHoming", "MedusaPlant", "MpcHoming", "SwitchingHoming", "ThrusterPower", "TortugaAllocation",
+             "TortugaPlant", "TortugaSteering", "TortugaVelocity"]
+    for folder in ("fmus", "fmus3"):  # both FMI versions by default
+        assert sorted(p.stem for p in (work / "build" / folder).glob("*.fmu")) == names
     assert sorted(p.stem for p in (work / "build" / "systems").glob("*.ssp")) == sorted(SYSTEMS)
-    by_name = json.loads(run("run", "medusa_fourier", "--json").splitlines()[-1])
-    packed = json.loads(run("run", "build/systems/medusa_fourier.ssp", "--json").splitlines()[-1])
     checkout = run_homing_system("medusa_fourier", fmu_dir=fmu_dir)
-    assert by_name["J_ISE"] == pytest.approx(checkout["J_ISE"], rel=1e-12)
-    assert packed["J_ISE"] == pytest.approx(checkout["J_ISE"], rel=1e-12)
-    assert packed["J_E"] == pytest.approx(checkout["J_E"], rel=1e-12)
+    for system in ("medusa_fourier", "build/systems/medusa_fourier.ssp", "medusa_fourier_fmi3",
+                   "build/systems/medusa_fourier_fmi3.ssp"):
+        metrics = json.loads(run("run", system, "--json").splitlines()[-1])
+        assert metrics["J_ISE"] == pytest.approx(checkout["J_ISE"], rel=1e-12), system
+        assert metrics["J_E"] == pytest.approx(checkout["J_E"], rel=1e-12), system
     report = run("validate")
-    assert report.count(": OK") == 9 + len(SYSTEMS)
+    assert report.count(": OK") == 2 * len(names) + len(SYSTEMS)
     run("lut", "--step-deg", "10", "--output", "lut.npz")
     assert (work / "lut.npz").is_file() and (work / "lut.gains.csv").is_file()
     assert _files(package) == before  # outputs went to the working directory, not the package
