@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 
 class FmuComponent(NamedTuple):
-    module: str  # the pythonfmu slave, e.g. "fmus.medusa_plant.fmu"
+    module: str  # the wrapper class's module (one for both FMI versions), e.g. "fmus.medusa_plant.fmu"
     data: tuple = ()  # files in the module's folder that the component reads at run time
     requires: tuple = ("numpy",)  # import names the host's Python must provide
     optional: tuple = ()  # used when present (numba: compiled instead of plain numpy)

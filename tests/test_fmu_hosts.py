@@ -142,13 +142,18 @@ def test_mpc_and_steering_run_without_numba(fmu_dir, tmp_path):
 
 # ---- a C host ----
 
-@pytest.fixture(scope="module")
-def c_host(tmp_path_factory):
+def _compiled(tmp_path_factory, name):
+    """tests/c_host/<name>.c compiled; the test is skipped where no C compiler exists."""
     if CC is None:
         pytest.skip("no C compiler (cc or gcc): the C host tests are skipped")
-    exe = tmp_path_factory.mktemp("c_host") / "fmu_host"
-    subprocess.run([CC, "-O1", "-Wall", "-o", str(exe), str(HERE / "c_host" / "fmu_host.c"), "-ldl"], check=True)
+    exe = tmp_path_factory.mktemp("c_host") / name
+    subprocess.run([CC, "-O1", "-Wall", "-o", str(exe), str(HERE / "c_host" / f"{name}.c"), "-ldl"], check=True)
     return exe
+
+
+@pytest.fixture(scope="module")
+def c_host(tmp_path_factory):
+    return _compiled(tmp_path_factory, "fmu_host")
 
 
 def _c_env():
@@ -240,11 +245,7 @@ def test_c_host_gets_null_not_a_crash_for_a_folder_without_resources(c_host, fmu
 
 @pytest.fixture(scope="module")
 def c_host3(tmp_path_factory):
-    if CC is None:
-        pytest.skip("no C compiler (cc or gcc): the C host tests are skipped")
-    exe = tmp_path_factory.mktemp("c_host3") / "fmu3_host"
-    subprocess.run([CC, "-O1", "-Wall", "-o", str(exe), str(HERE / "c_host" / "fmu3_host.c"), "-ldl"], check=True)
-    return exe
+    return _compiled(tmp_path_factory, "fmu3_host")
 
 
 def _unpacked3(fmu, folder):

@@ -11,13 +11,14 @@
  *       sets the Float64 VR to NaN and steps once: prints the statuses of the set and the step and
  *       the step's terminateSimulation
  */
-#include <dlfcn.h>
 #include <math.h>
 #include <stdbool.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "host.h"
 
 typedef void* fmi3Instance;
 typedef uint32_t fmi3ValueReference;
@@ -40,21 +41,8 @@ static void log_message(void* env, int status, const char* category, const char*
     fprintf(stderr, "[%s %d %s] %s\n", (const char*)env, status, category, message);
 }
 
-static void* symbol(void* lib, const char* name) {
-    void* f = dlsym(lib, name);
-    if (!f) {
-        fprintf(stderr, "missing %s\n", name);
-        exit(3);
-    }
-    return f;
-}
-
 static void load(Fmu* fmu, const char* path, const char* resources, const char* token, const char* name) {
-    void* lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen %s: %s\n", path, dlerror());
-        exit(3);
-    }
+    void* lib = open_library(path);
     fmu->instantiate = symbol(lib, "fmi3InstantiateCoSimulation");
     fmu->free_instance = symbol(lib, "fmi3FreeInstance");
     fmu->enter = symbol(lib, "fmi3EnterInitializationMode");
@@ -65,13 +53,6 @@ static void load(Fmu* fmu, const char* path, const char* resources, const char* 
     fmu->terminate = symbol(lib, "fmi3Terminate");
     fmu->c = fmu->instantiate(name, token, resources, false, true, false, false, NULL, 0, (void*)name, log_message,
                               NULL);
-}
-
-static void check(int status, const char* what) {
-    if (status > 1) {
-        fprintf(stderr, "%s returned %d\n", what, status);
-        exit(4);
-    }
 }
 
 static void initialise(Fmu* fmu) {

@@ -8,11 +8,12 @@
  *       the homing loop, Gauss-Seidel: plant outputs -> controller -> plant inputs, then both step;
  *       prints t x y psi a_port a_starboard per step, %.17g
  */
-#include <dlfcn.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "host.h"
 
 typedef void* fmi2Component;
 typedef unsigned int fmi2ValueReference;
@@ -50,21 +51,8 @@ static void logger(void* env, const char* instance, int status, const char* cate
 
 static Callbacks callbacks = {logger, calloc, free, NULL, NULL};
 
-static void* symbol(void* lib, const char* name) {
-    void* f = dlsym(lib, name);
-    if (!f) {
-        fprintf(stderr, "missing %s\n", name);
-        exit(3);
-    }
-    return f;
-}
-
 static void load(Fmu* fmu, const char* path, const char* uri, const char* guid, const char* name) {
-    void* lib = dlopen(path, RTLD_NOW | RTLD_LOCAL);
-    if (!lib) {
-        fprintf(stderr, "dlopen %s: %s\n", path, dlerror());
-        exit(3);
-    }
+    void* lib = open_library(path);
     fmu->instantiate = symbol(lib, "fmi2Instantiate");
     fmu->free_instance = symbol(lib, "fmi2FreeInstance");
     fmu->setup = symbol(lib, "fmi2SetupExperiment");
@@ -75,13 +63,6 @@ static void load(Fmu* fmu, const char* path, const char* uri, const char* guid, 
     fmu->do_step = symbol(lib, "fmi2DoStep");
     fmu->terminate = symbol(lib, "fmi2Terminate");
     fmu->c = fmu->instantiate(name, 1 /* co-simulation */, guid, uri, &callbacks, 0, 1);
-}
-
-static void check(int status, const char* what) {
-    if (status > 1) {
-        fprintf(stderr, "%s returned %d\n", what, status);
-        exit(4);
-    }
 }
 
 int main(int argc, char** argv) {
