@@ -1,7 +1,7 @@
 """Microseconds per macro step of the 3-FMU MEDUSA homing system (MedusaPlant, FourierHoming,
-ThrusterPower): the project's master (Gauss-Seidel and Jacobi), fmpy's simulate_ssp on the same
-FMUs, and the raw cost of the FMI calls a Gauss-Seidel step makes, measured side by side in one
-run. Per-step figures are the difference between a 3000-step and a 1000-step run, so that
+ThrusterPower): the project's master (Gauss-Seidel and Jacobi; Gauss-Seidel on the FMI 3.0
+builds too), fmpy's simulate_ssp on the same FMUs, and the raw cost of the FMI calls a
+Gauss-Seidel step makes, measured side by side in one run. Per-step figures are the difference between a 3000-step and a 1000-step run, so that
 instantiation and initialisation drop out. Needs `make fmus`."""
 
 import sys
@@ -35,8 +35,8 @@ def per_step(fn, short=1000, long=3000, repeats=3):
     return best * 1e6
 
 
-def master(algorithm, fmus=FMUS):
-    system = load_system(SYSTEMS["medusa_fourier"], fmus)
+def master(algorithm, fmus=FMUS, name="medusa_fourier"):
+    system = load_system(SYSTEMS[name], fmus)
     return lambda n: run(system, algorithm, stop_time=n * H)
 
 
@@ -97,15 +97,18 @@ def main():
     results = {
         "project master, Gauss-Seidel": per_step(master(GAUSS_SEIDEL)),
         "project master, Jacobi": per_step(master(JACOBI)),
+        "project master, Gauss-Seidel, FMI 3.0": per_step(master(GAUSS_SEIDEL, name="medusa_fourier_fmi3")),
         "fmpy simulate_ssp (Jacobi)": per_step(fmpy_ssp),
         "raw FMI calls of a Gauss-Seidel step": per_step(raw_fmi),
     }
     raw = results["raw FMI calls of a Gauss-Seidel step"]
     print(f"machine: {describe()}")
-    print("MEDUSA homing system, 3 pythonfmu FMUs, microseconds per macro step:")
+    print("MEDUSA homing system, 3 FMUs, microseconds per macro step:")
     for name, us in results.items():
         print(f"  {name:40s} {us:8.1f} us  ({us / raw:.2f}x the raw FMI calls)")
     print(f"  master overhead ratio (Gauss-Seidel / raw): {results['project master, Gauss-Seidel'] / raw:.2f}")
+    print(f"  FMI 3.0 / FMI 2.0 builds under Gauss-Seidel: "
+          f"{results['project master, Gauss-Seidel, FMI 3.0'] / results['project master, Gauss-Seidel']:.2f}")
 
 
 if __name__ == "__main__":

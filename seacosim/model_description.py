@@ -83,7 +83,6 @@ def complete_model_description(root, ports, digest, fmi=2):
     root.set("version", f"{__version__}+{digest}")
     cosimulation = root.find("CoSimulation")
     cosimulation.set("needsExecutionTool", "false")
-    by_name = {port.name: port for port in ports}
     position = list(root).index(cosimulation) + 1
     for element in ("UnitDefinitions", "TypeDefinitions"):  # pythonfmu3 writes empty ones for none registered
         for old in root.findall(element):
@@ -92,37 +91,41 @@ def complete_model_description(root, ports, digest, fmi=2):
     independent = [] if fmi == 2 else [Port("time", "independent", "s", "simulation time")]
     for offset, element in enumerate(_units_and_types(list(ports) + independent, fmi)):
         root.insert(position + offset, element)
-    structure = root.find("ModelStructure")
-    if fmi == 2:
-        index, names = {}, {}
-        for i, variable in enumerate(root.find("ModelVariables"), start=1):
-            port = by_name[variable.get("name")]
-            index[port.name], names[i] = i, port.name
-            _typed(port, variable[0])
-        for unknown in structure.find("Outputs"):
-            port = by_name[names[int(unknown.get("index"))]]
-            unknown.set("dependencies", " ".join(str(index[name]) for name in port.depends_on))
-            if port.depends_on:
-                unknown.set("dependenciesKind", " ".join("dependent" for _ in port.depends_on))
-        initial = ET.SubElement(structure, "InitialUnknowns")
-        for unknown in structure.find("Outputs"):
-            ET.SubElement(initial, "Unknown", index=unknown.get("index"))
-        return
-    # FMI 3.0: the capabilities pythonfmu3 sets from a leftover loop variable, set as they are
-    cosimulation.attrib.update(canHandleVariableCommunicationStepSize="true", hasEventMode="false",
-                               canReturnEarlyAfterIntermediateUpdate="false", providesIntermediateUpdate="false",
-                               canBeInstantiatedOnlyOncePerProcess="false")
-    reference = {}
-    variables = root.find("ModelVariables")
-    variables.insert(0, ET.Element("Float64", name="time", valueReference=str(len(ports)), causality="independent",
-                                   variability="continuous", description="simulation time", declaredType="Time"))
-    for variable in list(variables)[1:]:
+    (_complete_fmi2 if fmi == 2 else _complete_fmi3)(root, {port.name: port for port in ports})
+
+
+def _dependencies(unknown, port, reference):
+    """An output's direct feedthrough, by `reference` (name -> index or value reference)."""
+    unknown.set("dependencies", " ".join(str(reference[name]) for name in port.depends_on))
+    if port.depends_on:
+        unknown.set("dependenciesKind", " ".join("dependent" for _ in port.depends_on))
+
+
+def _complete_fmi2(root, by_name):
+    index, names = {}, {}
+    for i, variable in enumerate(root.find("ModelVariables"), start=1):
         port = by_name[variable.get("name")]
-        reference[port.name] = variable.get("valueReference")
-        _typed(port, variable)
-    for unknown in structure:
-        if unknown.tag == "Output":
-            port = by_name[next(name for name, vr in reference.items() if vr == unknown.get("valueReference"))]
-            unknown.set("dependencies", " ".join(reference[name] for name in port.depends_on))
-            if port.depends_on:
-                unknown.set("dependenciesKind", " ".join("dependent" for _ in port.depends_on))
+        index[port.name], names[i] = i, port.name
+        _typed(port, variable[0])
+    structure = root.find("ModelStructure")
+    for unknown in structure.find("Outputs"):
+        _dependencies(unknown, by_name[names[int(unknown.get("index"))]], index)
+    initial = ET.SubElement(structure, "InitialUnknowns")
+    for unknown in structure.find("Outputs"):
+        ET.SubElement(initial, "Unknown", index=unknown.get("index"))
+
+
+def _complete_fmi3(root, by_name):
+    # the capabilities pythonfmu3 sets from a leftover loop variable, set as they are
+    root.find("CoSimulation").attrib.update(
+        canHandleVariableCommunicationStepSize="true", hasEventMode="false", providesIntermediateUpdate="false",
+        canReturnEarlyAfterIntermediateUpdate="false", canBeInstantiatedOnlyOncePerProcess="false")
+    variables = root.find("ModelVariables")
+    reference = {variable.get("name"): variable.get("valueReference") for variable in variables}
+    for variable in variables:
+        _typed(by_name[variable.get("name")], variable)
+    variables.insert(0, ET.Element("Float64", name="time", valueReference=str(len(by_name)), causality="independent",
+                                   variability="continuous", description="simulation time", declaredType="Time"))
+    name_of = {vr: name for name, vr in reference.items()}
+    for unknown in root.find("ModelStructure").iterfind("Output"):
+        _dependencies(unknown, by_name[name_of[unknown.get("valueReference")]], reference)

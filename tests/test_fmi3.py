@@ -221,6 +221,10 @@ def test_fmi3_bad_input_is_refused_with_fmi3_statuses(fmus3, tmp_path):
     plant.doStep(0.1, 0.1)
     assert plant.getFloat64([vr["x"], vr["u"]]) == after  # the replay is bit-identical
     assert statuses(lambda: plant.deserializeFMUState(b"not a state")) == 3
+    law, _, law_log = fmi3_instance(fmus3["FourierHoming"], tmp_path, "law")
+    assert statuses(lambda: law.deserializeFMUState(plant.serializeFMUState(state))) == 3  # another FMU's state
+    assert any("not of this FMU, FourierHoming" in message for _, message in law_log)
+    law.freeInstance()
     plant.freeFMUState(state)
     assert statuses(lambda: plant.setFloat64([vr["a_port"]], [math.nan])) == 0
     assert any("a_port = nan is not a finite number" in message for _, message in log)

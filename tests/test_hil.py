@@ -65,6 +65,22 @@ def test_served_controller_at_50_times_real_time_equals_the_jacobi_run(controlle
         "version": 1, "component": "Controller", "inputs": ["x", "y", "psi"], "outputs": ["a_port", "a_starboard"]}
 
 
+def test_served_fmi3_controller_stands_in_for_the_fmi2_one(fmu_dir, tmp_path):
+    """An FMI 3.0 FourierHoming served as the remote controller of the FMI 2.0 system: the same run."""
+    served = Served([sys.executable, "-m", "seacosim.cli", "serve", "medusa_fourier_fmi3.Controller", "--fmus",
+                     str(fmu_dir), "--listen", "udp://127.0.0.1:0"])
+    try:
+        columns, rows, report = run_hil("medusa_fourier", [f"Controller={served.address}"], factor=50.0,
+                                        stop_time=100.0, fmu_dir=fmu_dir, deadline=0.5)
+    finally:
+        served.kill()
+    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), JACOBI,
+                                                stop_time=100.0)[1])
+    assert ours.shape == theirs.shape == (1001, len(columns))
+    assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
+    assert report["links"]["Controller"]["received"] == 1001
+
+
 @pytest.mark.slow
 def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(controller, fmu_dir, tmp_path):
     faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.02}\n")
