@@ -1,5 +1,5 @@
 """Fixed-step co-simulation master over fmpy's FMI 2.0 and FMI 3.0 APIs (a system may mix them:
-an FMI 3.0 FMU is driven through `fmi3_slave.Fmi3Slave`, which takes the FMI 2.0 calls).
+an FMI 3.0 FMU is driven through `fmi3_driver.Fmi3Driver`, which takes the FMI 2.0 calls).
 
 Gauss-Seidel (default): at each communication point t_i the inputs are resolved in dependency
 order, following the outputs' direct feedthrough declared in each modelDescription (an output
@@ -35,7 +35,7 @@ from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2Ca
 from fmpy.logging import addLoggerProxy
 
 from . import workdirs
-from .fmi3_slave import Fmi3Slave
+from .fmi3_driver import Fmi3Driver
 from ..conventions import MAX_STEPS
 from ..interrupts import check as check_interrupts, deferred
 from .system import SystemFileError, value_type
@@ -66,7 +66,7 @@ class Instance:
         self.log = []
         self.unzipdir = workdirs.extract(component.fmu, "fmu", SystemFileError, "FMU")  # removed when freed
         fmi3 = self.model.fmiVersion.startswith("3")
-        self.fmu = (Fmi3Slave if fmi3 else FMU2Slave)(
+        self.fmu = (Fmi3Driver if fmi3 else FMU2Slave)(
             guid=self.model.guid,
             unzipDirectory=self.unzipdir,
             modelIdentifier=self.model.coSimulation.modelIdentifier,

@@ -41,13 +41,13 @@ def through_simulate_fmu(fmu, model):
 
 
 def through_slave(fmu, model, log=None):
-    """A short run through FMU2Slave, or FMU3Slave behind the master's FMI 2.0 calls (Fmi3Slave)."""
+    """A short run through FMU2Slave, or FMU3Slave behind the master's FMI 2.0 calls (Fmi3Driver)."""
     folder = extract(str(fmu))
     try:
         fmi3 = model.fmiVersion.startswith("3")
         if fmi3:  # here only: the hosts of other environments run FMI 2.0 FMUs without seacosim
-            from seacosim.orchestration.fmi3_slave import Fmi3Slave
-        slave = (Fmi3Slave if fmi3 else FMU2Slave)(guid=model.guid, unzipDirectory=folder,
+            from seacosim.orchestration.fmi3_driver import Fmi3Driver
+        slave = (Fmi3Driver if fmi3 else FMU2Slave)(guid=model.guid, unzipDirectory=folder,
                                                    modelIdentifier=model.coSimulation.modelIdentifier,
                                                    instanceName="cycle")
         if fmi3:

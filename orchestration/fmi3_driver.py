@@ -11,7 +11,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 
 
-class Fmi3Slave:
+class Fmi3Driver:
     def __init__(self, **kwargs):
         self.fmu = FMU3Slave(**kwargs)
         self.start_time, self.stop_time = 0.0, None
