@@ -233,7 +233,8 @@ def load_models(system):
     """Read each component's modelDescription and check its parameter bindings."""
     for component in system.components.values():
         if not component.fmu.is_file():
-            where = f" nor in {Path(system.fmu_dir).resolve()}" if system.fmu_dir is not None else ""
+            where = f" nor in {built_fmu(component.fmu, system.fmu_dir).parent.resolve()}" \
+                if system.fmu_dir is not None else ""
             raise SystemFileError(f"component {component.name}: FMU file not found: {component.fmu}{where} "
                                   "(build the FMUs with `seacosim build`, or give their folder with --fmus)")
         workdirs.check_archive(component.fmu, SystemFileError, "FMU")  # what extracting it at the run would refuse
@@ -327,8 +328,8 @@ def checked_value(component, variable, value):
         number = int(number)
     low, high = (None if bound is None else float(bound) for bound in (variable.min, variable.max))
     if (low is not None and number < low) or (high is not None and number > high):
-        raise SystemFileError(f"{where} is outside [{'' if low is None else f'{low:g}'}, "
-                              f"{'' if high is None else f'{high:g}'}]")
+        raise SystemFileError(f"{where} is outside [{'-inf' if low is None else f'{low:g}'}, "
+                              f"{'inf' if high is None else f'{high:g}'}]")
     return number
 
 

@@ -118,7 +118,8 @@ def _bad_value(port, value):
     if not math.isfinite(value):
         return f"{port.name} = {value} is not a finite number"
     if (port.min is not None and value < port.min) or (port.max is not None and value > port.max):
-        return f"{port.name} = {value} is outside [{port.min}, {port.max}] {port.unit}"
+        low, high = ("-inf" if port.min is None else port.min), ("inf" if port.max is None else port.max)
+        return f"{port.name} = {value} is outside [{low}, {high}]" + (f" {port.unit}" if port.unit else "")
     return None
 
 

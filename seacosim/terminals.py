@@ -17,6 +17,10 @@ class Terminal(NamedTuple):
 
 MEDUSA_HOMING = Terminal("homing", "seacosim.medusa_homing", "MEDUSA pose to the homing law, thruster commands back",
                          ("x", "y", "psi", "a_port", "a_starboard"))
+# the MPC predicts from the whole state: pose and body velocities out, the same commands back
+MEDUSA_STATE_FEEDBACK = Terminal("state_feedback", "seacosim.medusa_state_feedback",
+                                 "MEDUSA pose and body velocities to a state-feedback law, thruster commands back",
+                                 ("x", "y", "psi", "u", "v", "r", "a_port", "a_starboard"))
 TORTUGA_STEERING = Terminal("steering", "seacosim.tortuga_steering", "Tortuga's four steering angles",
                             ("alpha_1", "alpha_2", "alpha_3", "alpha_4"))
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
+from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64, fmi3String, fmi3ValueReference
 from fmpy.validation import validate_fmu
 from lxml import etree
 
@@ -32,9 +32,9 @@ from fmu_helpers import instance
 from test_reference_results import fmu_rows
 
 TERMINALS = "terminalsAndIcons/terminalsAndIcons.xml"
-# (plant side, controller side) of each terminal a tool connects as one
-CONNECTED = [("MedusaPlant", "FourierHoming"), ("MedusaPlant", "SwitchingHoming"), ("MedusaPlant", "MpcHoming"),
-             ("TortugaSteering", "TortugaAllocation")]
+# (plant side, controller side, terminal) of each terminal a tool connects as one
+CONNECTED = [("MedusaPlant", "FourierHoming", "homing"), ("MedusaPlant", "SwitchingHoming", "homing"),
+             ("MedusaPlant", "MpcHoming", "state_feedback"), ("TortugaSteering", "TortugaAllocation", "steering")]
 
 
 def close(a, b, tol=1e-12):
@@ -69,27 +69,28 @@ def test_fmi3_fmu_validates_and_has_the_fmi2_ports(name, fmus, fmus3):
         assert angle.displayUnit == "deg" and [(d.name, d.factor) for d in unit.displayUnits] == [("deg", 180 / math.pi)]
 
 
-@pytest.mark.parametrize("name", sorted({name for pair in CONNECTED for name in pair}))
+@pytest.mark.parametrize("name", sorted({name for *pair, _ in CONNECTED for name in pair}))
 def test_terminals_file_follows_the_fmi3_schema(name, fmus3):
     schema = etree.XMLSchema(file=str(Path(fmpy.__file__).parent / "schema" / "fmi3" / "fmi3TerminalsAndIcons.xsd"))
     document = etree.fromstring(zipfile.ZipFile(fmus3[name]).read(TERMINALS))
     assert schema.validate(document), schema.error_log
 
 
-def terminal(fmu):
-    """(name, kind, {member: causality}) of the FMU's one terminal, causalities from its modelDescription."""
+def terminal(fmu, name):
+    """(kind, matching rule, {member: causality}) of the FMU's terminal `name`, causalities from its
+    modelDescription."""
     root = etree.fromstring(zipfile.ZipFile(fmu).read(TERMINALS))
-    (node,) = root.iterfind("Terminals/Terminal")
+    (node,) = [node for node in root.iterfind("Terminals/Terminal") if node.get("name") == name]
     causality = {v.name: v.causality for v in read_model_description(str(fmu)).modelVariables}
     members = {m.get("memberName"): causality[m.get("variableName")] for m in node.iterfind("TerminalMemberVariable")}
-    return node.get("name"), node.get("terminalKind"), node.get("matchingRule"), members
+    return node.get("terminalKind"), node.get("matchingRule"), members
 
 
-@pytest.mark.parametrize("plant, controller", CONNECTED)
-def test_connected_terminals_match_member_by_member(plant, controller, fmus3):
-    name, kind, rule, members = terminal(fmus3[plant])
-    other_name, other_kind, other_rule, other_members = terminal(fmus3[controller])
-    assert (name, kind, rule) == (other_name, other_kind, other_rule) and rule == "plug"
+@pytest.mark.parametrize("plant, controller, name", CONNECTED)
+def test_connected_terminals_match_member_by_member(plant, controller, name, fmus3):
+    kind, rule, members = terminal(fmus3[plant], name)
+    other_kind, other_rule, other_members = terminal(fmus3[controller], name)
+    assert (kind, rule) == (other_kind, other_rule) and rule == "plug"
     assert set(members) == set(other_members) and members
     for member, causality in members.items():  # an output meets an input of the same member name
         assert {causality, other_members[member]} == {"input", "output"}, member
@@ -221,9 +222,13 @@ def test_fmi3_bad_input_is_refused_with_fmi3_statuses(fmus3, tmp_path):
     plant.doStep(0.1, 0.1)
     assert plant.getFloat64([vr["x"], vr["u"]]) == after  # the replay is bit-identical
     assert statuses(lambda: plant.deserializeFMUState(b"not a state")) == 3
-    law, _, law_log = fmi3_instance(fmus3["FourierHoming"], tmp_path, "law")
+    law, law_vr, law_log = fmi3_instance(fmus3["FourierHoming"], tmp_path, "law")
     assert statuses(lambda: law.deserializeFMUState(plant.serializeFMUState(state))) == 3  # another FMU's state
     assert any("not of this FMU, FourierHoming" in message for _, message in law_log)
+    not_utf8 = law.dll.fmi3SetString(law.component, (fmi3ValueReference * 1)(law_vr["coefficients_file"]), 1,
+                                     (fmi3String * 1)(b"\xff.csv"), 1)
+    assert not_utf8 == 3 and any("UnicodeDecodeError" in message for _, message in law_log)
+    assert law.getString([law_vr["coefficients_file"]]) == [""]  # nothing was set
     law.freeInstance()
     plant.freeFMUState(state)
     assert statuses(lambda: plant.setFloat64([vr["a_port"]], [math.nan])) == 0
@@ -264,3 +269,7 @@ def test_fmi3_instantiation_refuses_event_mode_and_a_wrong_token(fmus3, tmp_path
     with pytest.raises(Exception, match="Failed to instantiate"):
         slave.instantiate(logMessage=lambda env, status, category, message: log.append(message.decode()))
     assert any("instantiation token not-the-token does not match" in message for message in log)
+    instance = slave.dll.fmi3InstantiateCoSimulation(b"no token", None, f"{tmp_path / 'token' / 'resources'}/".encode(),
+                                                     False, False, False, False, None, 0, None, slave.logMessage,
+                                                     slave.intermediateUpdate)
+    assert not instance and any("instantiation token (null) does not match" in message for message in log)

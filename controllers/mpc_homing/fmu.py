@@ -6,7 +6,7 @@ from ..homing_ports import HOMING_PORTS
 from .model import MpcSettings, plan, shifted
 from ...fmus.medusa_plant.model import MedusaParams
 from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port
-from ...terminals import MEDUSA_HOMING
+from ...terminals import MEDUSA_STATE_FEEDBACK
 
 _S = MpcSettings()
 _STATE = ("x", "y", "psi", "u", "v", "r")
@@ -14,7 +14,7 @@ _STATE = ("x", "y", "psi", "u", "v", "r")
 
 class MpcHoming(CheckedSlave):
     description = "MPC homing baseline for MEDUSA (Cerrada et al. 2024, section 4.3): 60 s window, 1 s samples, 10 s applied"
-    terminals = (MEDUSA_HOMING,)
+    terminals = (MEDUSA_STATE_FEEDBACK,)
     ports = tuple(
         port._replace(depends_on=_STATE) if port.depends_on else port for port in HOMING_PORTS
     ) + (
@@ -23,7 +23,8 @@ class MpcHoming(CheckedSlave):
         Port("r", INPUT, "rad/s", "yaw rate"),
         Port("lambda", PARAMETER, "1", "weighting factor of (1 - lambda) ISE + lambda E over the window", _S.lam,
              min=0.0, max=1.0),
-        Port("window", PARAMETER, "s", "prediction window", _S.window, min=1.0),
+        # a plan's cost grows with the window (60 s: 0.7 s, 600 s: 32 s): five times the paper's is the bound
+        Port("window", PARAMETER, "s", "prediction window", _S.window, min=1.0, max=300.0),
         Port("sample", PARAMETER, "s", "command sample time", _S.sample, min=0.1),
         Port("applied", PARAMETER, "s", "part of the optimal sequence applied before the next solve", _S.applied,
              min=0.1),

@@ -1,15 +1,15 @@
-"""MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI 2.0 co-simulation ports."""
+"""MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI co-simulation ports (FMI 2.0 and 3.0)."""
 
 from ...conventions import FAILED_NONE, FAILED_PORT, MAX_SUBSTEPS, saturate
 from .model import MedusaParams, PlantConditions, step
 from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
 from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port, parameter_ports
-from ...terminals import MEDUSA_HOMING
+from ...terminals import MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK
 
 
 class MedusaPlant(CheckedSlave):
     description = "MEDUSA class AUV, 3-DOF surface dynamics with two stern thrusters (Cerrada et al. 2024, eqs. 1-13)"
-    terminals = (MEDUSA_HOMING,)
+    terminals = (MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK)
     ports = (
         Port("a_port", INPUT, "%", "portside thruster command, percent of n_max"),
         Port("a_starboard", INPUT, "%", "starboard thruster command, percent of n_max"),

@@ -181,8 +181,8 @@ VALUES(String, fmi3String, STRING, "get_string", "set_string")
 static int no_variables(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const char* type, const char* where) {
     if (!live(c)) return fmi3Error;
     if (nvr == 0) return fmi3OK;
-    log_error(&((Instance*)c)->host, ((Instance*)c)->name, "%s: value reference %u is not a variable of type %s (this "
-              "FMU's variables are Float64, Int32, Boolean and String)", where, vr ? vr[0] : 0u, type);
+    log_error(&((Instance*)c)->host, ((Instance*)c)->name, "%s: value reference %u is not a variable of type %s (the "
+              "variables of seacosim FMUs are of the types Float64, Int32, Boolean and String)", where, vr ? vr[0] : 0u, type);
     return fmi3Error;
 }
 

@@ -339,8 +339,8 @@ static Instance* instantiate(const Host* host, const char* name, const char* tok
         return NULL;
     }
     setting(resources, "guid", expected, sizeof expected);
-    if (token && strcmp(token, expected) != 0) {
-        log_error(host, name, "%s %s does not match this FMU's %s", token_name, token, expected);
+    if (!token || strcmp(token, expected) != 0) {
+        log_error(host, name, "%s %s does not match this FMU's %s", token_name, token ? token : "(null)", expected);
         return NULL;
     }
     Instance* inst = calloc(1, sizeof *inst);
@@ -517,6 +517,11 @@ static int set_values(void* c, const unsigned int vr[], size_t n, enum kind kind
                       : kind == BOOL_INT  ? py_PyBool_FromLong(((const int*)in)[i] != 0)
                       : kind == BOOL_BYTE ? py_PyBool_FromLong(((const bool*)in)[i])
                                           : py_PyUnicode_FromString(text ? text : "");
+        if (!v) { /* a string that is not UTF-8, say: the pending exception says which, nothing is set */
+            py_Py_DecRef(values);
+            values = NULL;
+            break;
+        }
         py_PyList_SetItem(values, (Py_ssize_t)i, v);
     }
     PyObject* result = refs && values ? py_PyObject_CallMethod(inst->slave, method, "(OO)", refs, values) : NULL;
