@@ -94,10 +94,7 @@ int main(int argc, char** argv) {
     int steps = atoi(argv[8]);
     double h = atof(argv[9]);
     fmi3ValueReference pv[5], cv[5];
-    for (int i = 0; i < 5; ++i) {
-        pv[i] = (fmi3ValueReference)atoi(argv[10 + i]);
-        cv[i] = (fmi3ValueReference)atoi(argv[15 + i]);
-    }
+    loop_references(argv + 10, pv, cv);
     initialise(&plant);
     initialise(&controller);
     double pose[3], commands[2];

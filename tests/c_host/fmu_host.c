@@ -84,10 +84,7 @@ int main(int argc, char** argv) {
     int steps = atoi(argv[8]);
     double h = atof(argv[9]);
     fmi2ValueReference pv[5], cv[5];
-    for (int i = 0; i < 5; ++i) {
-        pv[i] = (fmi2ValueReference)atoi(argv[10 + i]);
-        cv[i] = (fmi2ValueReference)atoi(argv[15 + i]);
-    }
+    loop_references(argv + 10, pv, cv);
     Fmu* both[] = {&plant, &controller};
     for (int k = 0; k < 2; ++k) {
         check(both[k]->setup(both[k]->c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");

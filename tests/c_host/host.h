@@ -1,5 +1,6 @@
 /* What the C hosts of both FMI versions (fmu_host.c, fmu3_host.c) do alike: open an FMU's
- * binary, look up its functions, and stop on a call that returned Discard or worse. */
+ * binary, look up its functions, stop on a call that returned Discard or worse, and read the
+ * loop's value references from the command line. */
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,5 +27,13 @@ static void check(int status, const char* what) {
     if (status > 1) {
         fprintf(stderr, "%s returned %d\n", what, status);
         exit(4);
+    }
+}
+
+/* The loop's value references (x y psi a_port a_starboard) of plant and controller: args[0 .. 9]. */
+static void loop_references(char** args, unsigned int plant[5], unsigned int controller[5]) {
+    for (int i = 0; i < 5; ++i) {
+        plant[i] = (unsigned int)atoi(args[i]);
+        controller[i] = (unsigned int)atoi(args[5 + i]);
     }
 }
