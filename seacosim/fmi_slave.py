@@ -23,9 +23,8 @@ on pythonfmu3) adds the FMI calls of its standard, and the build makes the FMU's
   (the state stays that of the last good communication point) and logged: fmi2Discard for a
   numerical failure (ValueError, ArithmeticError), fmi2Error for any other exception, never
   fmi2Fatal; after a discarded step fmi2GetBooleanStatus(fmi2Terminated) is true (FMI 3.0:
-  doStep's terminateSimulation); an output
-  with feedthrough is checked when it is read, with the inputs it is read at, and a
-  non-finite one is refused with fmi2Error naming it;
+  doStep's terminateSimulation); an output with feedthrough is checked when it is read, with
+  the inputs it is read at, and a non-finite one is refused with fmi2Error naming it;
 - the outputs are computed once per change of the inputs or the state, and the parameter
   NamedTuples of `values_of` once per change of their ports: a host that reads every output
   each step pays one model evaluation;
@@ -80,13 +79,13 @@ def parameter_ports(params_type, names=None):
                       min=meta[name].min, max=meta[name].max) for name in (names or params_type._fields))
 
 
-def _typed(port, value):
-    return str(value) if port.text else int(value) if port.integer else float(value)
-
-
 def _kind(port):
     """The Python type of port's values, which names its FMI type in a binding's tables."""
     return str if port.text else int if port.integer else float
+
+
+def _typed(port, value):
+    return _kind(port)(value)
 
 
 class CallError(Exception):
