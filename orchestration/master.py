@@ -63,6 +63,12 @@ class Instance:
         self.variables = {v.name: v for v in self.model.modelVariables}
         self.outputs = [v for v in self.model.modelVariables if v.causality == "output"]
         self.output_vrs = [v.valueReference for v in self.outputs]
+        # each variable's type as SSP names it (FMI 3.0's Float64 is a Real), and the outputs read
+        # each step split by the call that reads them, worked out once
+        self._kinds = {v.name: value_type(v) for v in self.model.modelVariables}
+        reals = [v for v in self.outputs if self._kinds[v.name] == "Real"]
+        others = [v for v in self.outputs if self._kinds[v.name] != "Real"]
+        self._output_calls = [([v.name for v in group], [v.valueReference for v in group]) for group in (reals, others)]
         self.log = []
         self.unzipdir = workdirs.extract(component.fmu, "fmu", SystemFileError, "FMU")  # removed when freed
         fmi3 = self.model.fmiVersion.startswith("3")
@@ -92,10 +98,9 @@ class Instance:
     def set(self, names, values):
         by_type = {}
         for name, value in zip(names, values):
-            variable = self.variables[name]
-            kind = value_type(variable)
+            kind = self._kinds[name]
             by_type.setdefault(kind, ([], []))
-            by_type[kind][0].append(variable.valueReference)
+            by_type[kind][0].append(self.variables[name].valueReference)
             by_type[kind][1].append(value)
         for kind, (vrs, vals) in by_type.items():
             if kind == "Real":
@@ -110,11 +115,10 @@ class Instance:
                 raise SystemFileError(f"component {self.name}: variables of type {kind} are not supported")
 
     def get_outputs(self):
-        reals = [v for v in self.outputs if value_type(v) == "Real"]
-        values = dict(zip((v.name for v in reals), self.fmu.getReal([v.valueReference for v in reals])))
-        ints = [v for v in self.outputs if value_type(v) != "Real"]
+        (reals, real_vrs), (ints, int_vrs) = self._output_calls
+        values = dict(zip(reals, self.fmu.getReal(real_vrs)))
         if ints:
-            values.update(zip((v.name for v in ints), self.fmu.getInteger([v.valueReference for v in ints])))
+            values.update(zip(ints, self.fmu.getInteger(int_vrs)))
         return values
 
     def free(self):
