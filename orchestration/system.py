@@ -26,7 +26,7 @@ from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
 from . import workdirs
-from ..fmu_build import built_fmu
+from ..fmu_folders import built_fmu
 
 SSD_NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -161,8 +161,10 @@ def _load(path, folder, fmu_dir, check, workdir):
 
 def _source(base, source, fmu_dir):
     fmu = (base / source).resolve()
-    if not fmu.is_file() and fmu_dir is not None and built_fmu(source, fmu_dir).is_file():
-        return built_fmu(source, fmu_dir).resolve()
+    if not fmu.is_file() and fmu_dir is not None:
+        built = built_fmu(source, fmu_dir)
+        if built.is_file():
+            return built.resolve()
     return fmu
 
 

@@ -308,7 +308,7 @@ def cmd_validate(args):
     from .orchestration.master import resolution_order, step_count
     from .orchestration.shipped import SYSTEMS, resolve_system
     from .orchestration.system import SystemFileError, open_system
-    from .fmu_build import fmi3_folder
+    from .fmu_folders import fmi3_folder
     from .orchestration.workdirs import check_archive
 
     fmus = [*sorted(Path(args.fmus).glob("*.fmu")), *sorted(fmi3_folder(args.fmus).glob("*.fmu"))]

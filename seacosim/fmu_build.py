@@ -15,9 +15,7 @@ What the build adds to pythonfmu's and pythonfmu3's output:
 - the modelDescription additions of `model_description.py`; an FMI 3.0 FMU also gets its
   terminals (terminalsAndIcons/terminalsAndIcons.xml, `terminals.py`).
 
-The FMI 3.0 builds go beside the FMI 2.0 ones, into the folder named as theirs with a 3
-(build/fmus3 for build/fmus: `fmi3_folder`); a system names an FMI 3.0 component's source
-resources/fmi3/<Name>.fmu.
+The FMI 3.0 builds go beside the FMI 2.0 ones (`fmu_folders.py`: build/fmus3 for build/fmus).
 
 Usage: seacosim build [--fmi 2|3|both] [--output build/fmus] [NAME ...]
 """
@@ -35,6 +33,7 @@ from pathlib import Path
 from xml.etree import ElementTree as ET
 
 from .components import COMPONENTS
+from .fmu_folders import archive_member, built_fmu, fmi_version, output_folder
 from .model_description import complete_model_description
 from .terminals import terminals_xml
 
@@ -63,16 +62,6 @@ from {package}.fmi{fmi}_slave import Fmi{fmi}Slave  # noqa: E402
 class {name}(_Component, Fmi{fmi}Slave):
     """{name} as an FMI {fmi}.0 co-simulation slave."""
 '''
-
-
-def fmi3_folder(fmu_dir):
-    """Where the FMI 3.0 builds lie beside the FMI 2.0 builds in `fmu_dir` (build/fmus3 for build/fmus)."""
-    fmu_dir = Path(fmu_dir)
-    return fmu_dir.with_name(fmu_dir.name + "3")
-
-
-def output_folder(output, fmi):
-    return Path(output) if fmi == 2 else fmi3_folder(output)
 
 
 def _spec(name):
@@ -153,7 +142,7 @@ def _libpython():
 
 def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2):
     """Build one FMU of FMI version `fmi` into `output` (the FMI 2.0 folder: an FMI 3.0 FMU goes
-    to `fmi3_folder(output)`); returns its path."""
+    to `fmu_folders.fmi3_folder(output)`); returns its path."""
     FmuBuilder = importlib.import_module(f"{PYTHONFMU[fmi]}.builder").FmuBuilder
 
     component = COMPONENTS[name]
@@ -215,16 +204,6 @@ def _finish(fmu, slave_class, digest, component, slave_module, fmi):
             archive.writestr(info, data)
 
 
-def fmi_version(source):
-    """The FMI version of a system's component source: 3 for resources/fmi3/<Name>.fmu, else 2."""
-    return 3 if Path(source).parent.name == "fmi3" else 2
-
-
-def built_fmu(source, fmu_dir):
-    """The build of a system's component source in the FMU folder `fmu_dir` (or its FMI 3.0 folder)."""
-    return output_folder(fmu_dir, fmi_version(source)) / Path(source).name
-
-
 def system_sources(folder):
     """The FMU sources a system folder's SSD names."""
     return sorted(set(re.findall(r'source="([^"]+\.fmu)"', (Path(folder) / "SystemStructure.ssd").read_text())))
@@ -243,7 +222,7 @@ def pack_system(folder, fmu_dir=DEFAULT_OUTPUT, output=None):
             fmu = built_fmu(source, fmu_dir)
             if not fmu.is_file():
                 raise FileNotFoundError(f"{folder.name}: {fmu} is not built (seacosim build)")
-            member = "resources/" + ("fmi3/" if fmi_version(source) == 3 else "") + fmu.name
+            member = archive_member(source)
             ssd = ssd.replace(f'source="{source}"', f'source="{member}"')
             archive.write(fmu, member)
         archive.writestr("SystemStructure.ssd", ssd)

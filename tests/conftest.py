@@ -34,7 +34,7 @@ def fmus(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def fmus3(fmus):
-    """All FMI 3.0 FMUs, built beside the FMI 2.0 ones (fmu_build.fmi3_folder): {name: path}."""
+    """All FMI 3.0 FMUs, built beside the FMI 2.0 ones (fmu_folders.fmi3_folder): {name: path}."""
     from seacosim.fmu_build import build_fmu
 
     folder = Path(fmus["MedusaPlant"]).parent

@@ -19,7 +19,7 @@ from lxml import etree
 import fmpy
 from seacosim import reference_results as reference
 from seacosim.components import COMPONENTS
-from seacosim.fmu_build import fmi3_folder
+from seacosim.fmu_folders import fmi3_folder
 from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.laws import law_coefficients
 from seacosim.orchestration.homing.results import run_homing_system

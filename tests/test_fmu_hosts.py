@@ -18,7 +18,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from seacosim.components import COMPONENTS
-from seacosim.fmu_build import fmi3_folder
+from seacosim.fmu_folders import fmi3_folder
 from seacosim.orchestration.master import Instance, RunError
 from seacosim.orchestration.system import Component
 
