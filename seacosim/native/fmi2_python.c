@@ -104,7 +104,7 @@ EXPORT fmi2Status fmi2Reset(fmi2Component c) { return reset(c, "fmi2Reset"); }
 
 EXPORT fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetFMUStatePriorToCurrentPoint) {
     (void)noSetFMUStatePriorToCurrentPoint;
-    return do_step(c, t, h, NULL, "fmi2DoStep");
+    return do_step(c, t, h, NULL, NULL, "fmi2DoStep");
 }
 
 /* ---- values ---- */

@@ -142,12 +142,12 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoi
                              fmi3Float64* lastSuccessfulTime) {
     (void)noSetFMUStatePriorToCurrentPoint;
     int terminate = 0;
-    int status = do_step(c, currentCommunicationPoint, communicationStepSize, &terminate, "fmi3DoStep");
+    double t = currentCommunicationPoint;
+    int status = do_step(c, currentCommunicationPoint, communicationStepSize, &terminate, &t, "fmi3DoStep");
     if (eventHandlingNeeded) *eventHandlingNeeded = false;
     if (earlyReturn) *earlyReturn = false;
     if (terminateSimulation) *terminateSimulation = terminate != 0;
-    double t = currentCommunicationPoint;
-    if (lastSuccessfulTime && live(c) && slave_time(c, &t, "fmi3DoStep") == STATUS_OK) *lastSuccessfulTime = t;
+    if (lastSuccessfulTime && live(c)) *lastSuccessfulTime = t;
     return (fmi3Status)status;
 }
 

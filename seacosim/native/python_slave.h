@@ -430,13 +430,28 @@ static int reset(void* c, const char* where) {
     RETURN(STATUS_OK);
 }
 
+/* The slave's time, the end of its last good step (GIL held): *t unchanged on an error, logged. */
+static int read_time(Instance* inst, double* t, const char* where) {
+    PyObject* time = py_PyObject_GetAttrString(inst->slave, "time");
+    double value = time ? py_PyFloat_AsDouble(time) : 0.0;
+    if (time) py_Py_DecRef(time);
+    if (py_PyErr_Occurred()) return finish(inst, NULL, where);
+    *t = value;
+    return STATUS_OK;
+}
+
 /* doStep: OK, or Discard for a step undone or refused for a bad value (the slave returns False,
  * or an FMI 3.0 step result whose status says so); *terminate from the result's
- * terminateSimulation where it has one. */
-static int do_step(void* c, double t, double h, int* terminate, const char* where) {
+ * terminateSimulation where it has one; *time_after (where given) the slave's time after the
+ * call, however it went. */
+static int do_step(void* c, double t, double h, int* terminate, double* time_after, const char* where) {
     GUARD(c)
     PyObject* result = py_PyObject_CallMethod(inst->slave, "do_step", "(dd)", t, h);
-    if (!result) RETURN(finish(inst, NULL, where));
+    if (!result) {
+        int status = finish(inst, NULL, where);
+        if (time_after) read_time(inst, time_after, where);
+        RETURN(status);
+    }
     int status = STATUS_OK;
     if (py_PyObject_HasAttrString(result, "status")) {
         PyObject* value = py_PyObject_GetAttrString(result, "status");
@@ -452,6 +467,7 @@ static int do_step(void* c, double t, double h, int* terminate, const char* wher
     }
     py_Py_DecRef(result);
     flush_log(inst);
+    if (time_after) read_time(inst, time_after, where);
     RETURN(status);
 }
 
@@ -644,17 +660,12 @@ static int deserialize_state(void* c, const char in[], size_t size, void** state
 /* ---- status queries: the slave keeps its time and whether it can go on (a restored FMU
  *      state brings its own) ---- */
 
-static int slave_time(void* c, double* t, const char* where) {
+__attribute__((unused)) static int slave_time(void* c, double* t, const char* where) { /* FMI 2.0's */
     GUARD(c)
-    PyObject* time = py_PyObject_GetAttrString(inst->slave, "time");
-    double value = time ? py_PyFloat_AsDouble(time) : 0.0;
-    if (time) py_Py_DecRef(time);
-    if (py_PyErr_Occurred()) RETURN(finish(inst, NULL, where));
-    *t = value;
-    RETURN(STATUS_OK);
+    RETURN(read_time(inst, t, where));
 }
 
-__attribute__((unused)) static int slave_terminated(void* c, int* terminated, const char* where) {
+__attribute__((unused)) static int slave_terminated(void* c, int* terminated, const char* where) { /* FMI 2.0's */
     GUARD(c)
     PyObject* result = py_PyObject_CallMethod(inst->slave, "_terminated_status", NULL);
     if (!result) RETURN(finish(inst, NULL, where));
