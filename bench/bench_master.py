@@ -1,8 +1,9 @@
 """Microseconds per macro step of the 3-FMU MEDUSA homing system (MedusaPlant, FourierHoming,
 ThrusterPower): the project's master (Gauss-Seidel and Jacobi; Gauss-Seidel on the FMI 3.0
 builds too), fmpy's simulate_ssp on the same FMUs, and the raw cost of the FMI calls a
-Gauss-Seidel step makes, measured side by side in one run. Per-step figures are the difference between a 3000-step and a 1000-step run, so that
-instantiation and initialisation drop out. Needs `make fmus`."""
+Gauss-Seidel step makes, measured side by side in one run. Per-step figures are the difference
+between a 3000-step and a 1000-step run, so that instantiation and initialisation drop out.
+Needs `make fmus`."""
 
 import sys
 import time

@@ -3,7 +3,6 @@
 each run a fresh process with a warm numba cache (issue target: within 1.5x). The plan times
 are those of the same closed loop from chi0w, all 160 plans, stepped in one process."""
 
-import re
 import subprocess
 import sys
 import time
@@ -49,6 +48,7 @@ def main(fmus=Path("build/fmus")):
     print(f"run medusa_mpc for {STOP_TIME:g} s: {mpc:.1f} s; {plans} plans x {median:.3f} s median (plans of the same "
           f"closed loop, in one process: {sum(times):.1f} s in all, {times[0]:.3f} - {times[-1]:.3f} s each) + the "
           f"Fourier system's run {fourier:.1f} s = {budget:.1f} s; ratio {mpc / budget:.2f} (target 1.5)")
+
 
 if __name__ == "__main__":
     main()

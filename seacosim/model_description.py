@@ -40,6 +40,9 @@ UNITS = {
 }
 
 DISPLAY_UNITS = {"rad": ("deg", 180.0 / math.pi)}  # unit -> (display unit, factor: display = factor * unit)
+# FMI 3.0 asks for exactly one independent variable; it takes the value reference after the ports'
+# (fmi3_slave.Fmi3Slave answers it)
+TIME = Port("time", "independent", "s", "simulation time")
 
 
 def _units_and_types(ports, fmi):
@@ -87,9 +90,7 @@ def complete_model_description(root, ports, digest, fmi=2):
     for element in ("UnitDefinitions", "TypeDefinitions"):  # pythonfmu3 writes empty ones for none registered
         for old in root.findall(element):
             root.remove(old)
-    # FMI 3.0 asks for the independent variable: time, in s, after the ports' value references
-    independent = [] if fmi == 2 else [Port("time", "independent", "s", "simulation time")]
-    for offset, element in enumerate(_units_and_types(list(ports) + independent, fmi)):
+    for offset, element in enumerate(_units_and_types(list(ports) + ([] if fmi == 2 else [TIME]), fmi)):
         root.insert(position + offset, element)
     (_complete_fmi2 if fmi == 2 else _complete_fmi3)(root, {port.name: port for port in ports})
 
@@ -124,8 +125,9 @@ def _complete_fmi3(root, by_name):
     reference = {variable.get("name"): variable.get("valueReference") for variable in variables}
     for variable in variables:
         _typed(by_name[variable.get("name")], variable)
-    variables.insert(0, ET.Element("Float64", name="time", valueReference=str(len(by_name)), causality="independent",
-                                   variability="continuous", description="simulation time", declaredType="Time"))
+    variables.insert(0, ET.Element("Float64", name=TIME.name, valueReference=str(len(by_name)), causality=TIME.kind,
+                                   variability="continuous", description=TIME.description,
+                                   declaredType=UNITS[TIME.unit][0]))
     name_of = {vr: name for name, vr in reference.items()}
     for unknown in root.find("ModelStructure").iterfind("Output"):
         _dependencies(unknown, by_name[name_of[unknown.get("valueReference")]], reference)

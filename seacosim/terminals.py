@@ -27,13 +27,12 @@ TORTUGA_STEERING = Terminal("steering", "seacosim.tortuga_steering", "Tortuga's 
 
 def terminals_xml(slave_class):
     """terminalsAndIcons.xml of a slave class's `terminals` (bytes), or None if it has none."""
-    terminals = getattr(slave_class, "terminals", ())
-    if not terminals:
+    if not slave_class.terminals:
         return None
     names = {port.name for port in slave_class.ports}
     root = ET.Element("fmiTerminalsAndIcons", fmiVersion="3.0")
     element = ET.SubElement(root, "Terminals")
-    for terminal in terminals:
+    for terminal in slave_class.terminals:
         missing = sorted(set(terminal.members) - names)
         if missing:
             raise ValueError(f"{slave_class.__name__}: terminal {terminal.name} names no port {', '.join(missing)}")
