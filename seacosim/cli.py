@@ -296,9 +296,9 @@ def cmd_compare_mpc(args):
 
 
 def cmd_build(args):
-    from .fmu_build import main as build_main
+    from .fmu_build import run
 
-    build_main([*args.names, "--fmi", args.fmi, "--output", args.output, "--systems", args.systems])
+    run(args, args.parser)
     return 0
 
 
@@ -481,13 +481,10 @@ def build_parser():
     cmp_.set_defaults(func=cmd_compare_mpc)
 
     build = sub.add_parser("build", help="build the FMUs: FMI 2.0 into build/fmus/, FMI 3.0 into build/fmus3/")
-    build.add_argument("names", nargs="*", help="FMUs to build (default: all, and the systems as .ssp)")
-    build.add_argument("--fmi", choices=("2", "3", "both"), default="both",
-                       help="FMI version of the builds (default both)")
-    build.add_argument("--output", default=str(DEFAULT_FMUS),
-                       help="folder for the FMI 2.0 .fmu files (default build/fmus); FMI 3.0 ones go to its name + 3")
-    build.add_argument("--systems", default="build/systems", help="folder for the packed .ssp systems")
-    build.set_defaults(func=cmd_build)
+    from . import fmu_build  # its options are the build's own
+
+    fmu_build.add_arguments(build)
+    build.set_defaults(func=cmd_build, parser=build)
 
     validate = sub.add_parser("validate", help="check FMUs (fmpy validate) and SSP systems before running them")
     validate.add_argument("paths", nargs="*", help=".fmu files or systems (default: the built FMUs and shipped systems)")

@@ -50,6 +50,7 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
+from . import fmu_runtime
 from .parameters import metadata
 
 INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
@@ -229,6 +230,8 @@ class CheckedSlave:
         self._output_values = None  # {output: value} at the present inputs and state, until one changes
         self._values = {}  # values_of's NamedTuples, until a port of theirs is set
         self._values_using = {}  # port name -> the NamedTuple types in _values with a field of that name
+        for status, line in fmu_runtime.REPORT:  # inside an FMU: the interpreter and packages it took
+            self.log(line, self.STATUS[status])
 
     def _variable(self, port):
         """The binding's variable of `port` (its enums are indexed by member name)."""

@@ -11,31 +11,37 @@ What the build adds to pythonfmu's and pythonfmu3's output:
   instead of the export library: every resource path form, NULL instead of a crash for a missing
   bundle or a wrong GUID, Error never Fatal, no leak per instance, libpython found without
   LD_PRELOAD (resources/loader.txt records the slave, the GUID and the interpreter);
-- resources/requirements.txt lists the Python packages the host needs;
+- resources/requirements.txt says what the host needs (the Python packages, or for a
+  self-contained build the system libraries); resources/MANIFEST the CRC-32 of every file of
+  resources/, which the binary checks before loading any;
+- the kernels a component runs compiled, compiled ahead of time for one x86-64 level
+  (`ahead_of_time.py`), so that no host waits for numba;
+- with --self-contained, the interpreter and packages the slave needs (`runtime_bundle.py`).
 - the modelDescription additions of `model_description.py`; an FMI 3.0 FMU also gets its
   terminals (terminalsAndIcons/terminalsAndIcons.xml, `terminals.py`).
 
 The FMI 3.0 builds go beside the FMI 2.0 ones (`fmu_folders.py`: build/fmus3 for build/fmus).
 
-Usage: seacosim build [--fmi 2|3|both] [--output build/fmus] [NAME ...]
+Usage: seacosim build [--fmi 2|3|both] [--self-contained] [--cpu LEVEL] [--output build/fmus] [NAME ...]
 """
 
 import argparse
 import ast
 import hashlib
 import importlib.util
+import json
 import re
 import sys
 import sysconfig
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
+from . import ahead_of_time, runtime_bundle
 from .components import COMPONENTS
 from .fmu_folders import archive_member, built_fmu, fmi_version, output_folder
-from .model_description import complete_model_description
-from .terminals import terminals_xml
 
 DEFAULT_OUTPUT = Path("build") / "fmus"
 SYSTEMS_OUTPUT = Path("build") / "systems"
@@ -48,12 +54,9 @@ PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 # builders find it by its base class (pythonfmu3 by the text "class Name(... Fmi3Slave ...):")
 SLAVE_SCRIPT = '''"""{name} FMU (FMI {fmi}.0): seacosim's {module}, bundled as the package {package}."""
 
-import importlib.util as _util
+from {package} import fmu_runtime as _runtime
 
-_missing = [_name for _name in {requires!r} if _util.find_spec(_name) is None]
-if _missing:
-    raise ImportError("{name} needs the Python packages {requires_text} in the host's Python; missing: "
-                      + ", ".join(_missing))
+_runtime.prepare(__file__.rpartition("/")[0], "{name}", {requires!r})
 
 from {package}.{module} import {name} as _Component  # noqa: E402
 from {package}.fmi{fmi}_slave import Fmi{fmi}Slave  # noqa: E402
@@ -94,7 +97,7 @@ def bundle_files(name, fmi=2):
     imports of its slave module and its binding within seacosim, every package __init__ on the
     way, and its data files."""
     component = COMPONENTS[name]
-    todo, seen, files = [f"seacosim.{component.module}", f"seacosim.fmi{fmi}_slave"], set(), {}
+    todo, seen, files = [f"seacosim.{component.module}", f"seacosim.fmi{fmi}_slave", "seacosim.fmu_runtime"], set(), {}
     while todo:
         module = todo.pop()
         if module in seen:
@@ -117,12 +120,27 @@ def bundle_files(name, fmi=2):
 
 
 def bundle_hash(name, files, fmi=2):
+    """The build's name: a digest of what goes into the bundle (a compiled kernel by its
+    description, which names its sources, not by its bytes)."""
     builder = importlib.import_module(PYTHONFMU[fmi])
     digest = hashlib.sha256(f"{name}\0{fmi}\0{builder.__version__}\0".encode() + SLAVE_SCRIPT.encode()
                             + native_binary(fmi).read_bytes())
     for rel in sorted(files):
-        digest.update(rel.encode() + b"\0" + files[rel] + b"\0")
+        if not rel.endswith(sysconfig.get_config_var("EXT_SUFFIX")):
+            digest.update(rel.encode() + b"\0" + files[rel] + b"\0")
     return digest.hexdigest()[:12]
+
+
+def compiled_files(name, level=ahead_of_time.DEFAULT_LEVEL):
+    """{path in the bundle: bytes} of the kernels FMU `name` carries compiled for `level`."""
+    component = COMPONENTS[name]
+    if not component.compiled:
+        return {}
+    module = importlib.import_module(f"seacosim.{component.compiled}")
+    exports, what, slowdown, sources = module.ahead_of_time_exports()
+    digest = hashlib.sha256(b"".join(Path(source).read_bytes() for source in sources)).hexdigest()
+    built = ahead_of_time.compile_kernel(module.AHEAD_OF_TIME, exports, what, slowdown, digest, level)
+    return {f"{ahead_of_time.FOLDER}/{file}": data for file, data in built.items()}
 
 
 def native_binary(fmi=2):
@@ -140,13 +158,15 @@ def _libpython():
     return str(Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME"))
 
 
-def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2):
+def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2, self_contained=False, level=ahead_of_time.DEFAULT_LEVEL):
     """Build one FMU of FMI version `fmi` into `output` (the FMI 2.0 folder: an FMI 3.0 FMU goes
-    to `fmu_folders.fmi3_folder(output)`); returns its path."""
+    to `fmu_folders.fmi3_folder(output)`); returns its path. `self_contained`: the FMU carries
+    its interpreter and packages (`runtime_bundle.py`); `level`: the x86-64 level of its
+    compiled kernels."""
     FmuBuilder = importlib.import_module(f"{PYTHONFMU[fmi]}.builder").FmuBuilder
 
     component = COMPONENTS[name]
-    files = bundle_files(name, fmi)
+    files = {**bundle_files(name, fmi), **compiled_files(name, level)}
     digest = bundle_hash(name, files, fmi)
     package = f"seacosim_{name.lower()}_{digest}"
     output = output_folder(output, fmi)
@@ -159,8 +179,10 @@ def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2):
             target.write_bytes(data)
         script = tmp / f"{name.lower()}_{digest}.py"
         script.write_text(SLAVE_SCRIPT.format(name=name, module=component.module, package=package, fmi=fmi,
-                                              requires=component.requires,
-                                              requires_text=", ".join(component.requires)))
+                                              requires=component.requires))
+        # what the slave imports, seen before anything of this process could be imported beside it
+        runtime = runtime_bundle.runtime_files(runtime_bundle.trace(tmp, script.stem, name, fmi)) \
+            if self_contained else None
         sys.path.insert(0, str(tmp))
         try:
             # the state options are spelled FMUstate in pythonfmu, FMUState in pythonfmu3
@@ -168,7 +190,7 @@ def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2):
             fmu = FmuBuilder.build_FMU(script, dest=output, project_files=[tmp / package], needsExecutionTool=False,
                                        **{f"canGetAndSet{state}": True, f"canSerialize{state}": True})
             slave_class = getattr(importlib.import_module(script.stem), name)
-            _finish(fmu, slave_class, digest, component, script.stem, fmi)
+            _finish(fmu, slave_class, digest, component, script.stem, fmi, runtime)
         finally:
             sys.path.remove(str(tmp))
             for module in [m for m in sys.modules if m == script.stem or m.startswith(package)]:
@@ -176,9 +198,31 @@ def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2):
     return fmu
 
 
-def _finish(fmu, slave_class, digest, component, slave_module, fmi):
-    """Complete the modelDescription, replace the builder's Linux binary by the project's, and
-    write resources/loader.txt, resources/requirements.txt and (FMI 3.0) the terminals."""
+def _requirements(component, runtime):
+    """resources/requirements.txt: what a host needs to run the FMU."""
+    if runtime is None:
+        return ("# Python packages the host's Python (3.11 or newer) must provide; a host without Python loads the\n"
+                "# libpython recorded in loader.txt (or $SEACOSIM_LIBPYTHON)\n" + "\n".join(component.requires) + "\n")
+    described = json.loads(runtime[runtime_bundle.DESCRIPTION])
+    glibc, libraries = runtime_bundle.system_needs(runtime)
+    packages = ", ".join(f"{name} {version}" for name, version in sorted(described["packages"].items()))
+    return (f"# Self-contained: this FMU carries Python {described['python']} (libpython and the standard-library "
+            f"modules its slave imports)\n# and the packages {packages}.\n"
+            f"# A host needs Linux x86-64 with glibc {glibc} or newer and these system libraries:\n"
+            + "".join(f"{library}\n" for library in libraries)
+            + f"# A host that runs Python {sys.version_info.major}.{sys.version_info.minor} uses its own interpreter and "
+            "packages, and takes from the FMU what it lacks;\n# another Python must provide "
+            + ", ".join(component.requires) + " itself.\n")
+
+
+def _finish(fmu, slave_class, digest, component, slave_module, fmi, runtime=None):
+    """Complete the modelDescription, replace the builder's Linux binary by the project's, add
+    the runtime (self-contained), and write resources/loader.txt, requirements.txt, MANIFEST
+    and (FMI 3.0) the terminals."""
+    # here, not at the top: the CLI reads this module's options at every start, and these import numpy
+    from .model_description import complete_model_description
+    from .terminals import terminals_xml
+
     with zipfile.ZipFile(fmu) as archive:
         members = {info.filename: archive.read(info) for info in archive.infolist()}
     root = ET.fromstring(members["modelDescription.xml"])
@@ -188,18 +232,25 @@ def _finish(fmu, slave_class, digest, component, slave_module, fmi):
     identifier = root.find("CoSimulation").get("modelIdentifier")
     members[f"binaries/{PLATFORM[fmi]}/{identifier}.so"] = native_binary(fmi).read_bytes()
     token = root.get("guid" if fmi == 2 else "instantiationToken")
-    members["resources/loader.txt"] = (f"slave={slave_module}:{slave_class.__name__}\nguid={token}\n"
-                                       f"python={sys.executable}\nlibpython={_libpython()}\n").encode()
+    if runtime is None:
+        interpreter = f"python={sys.executable}\nlibpython={_libpython()}\n"
+    else:  # the libpython under the FMU's own runtime folder
+        libpython = json.loads(runtime[runtime_bundle.DESCRIPTION])["libpython"]
+        interpreter = f"runtime={runtime_bundle.RUNTIME}\nlibpython={libpython}\n"
+        members.update({f"resources/{runtime_bundle.RUNTIME}/{place}": data for place, data in runtime.items()})
+    members["resources/loader.txt"] = f"slave={slave_module}:{slave_class.__name__}\nguid={token}\n{interpreter}".encode()
     terminals = terminals_xml(slave_class) if fmi == 3 else None
     if terminals:  # pythonfmu3's own option packs the wrong file (0.3.4), so it is written here
         members["terminalsAndIcons/terminalsAndIcons.xml"] = terminals
-    requirements = [*component.requires, *(f"{name}  # optional" for name in component.optional)]
-    members["resources/requirements.txt"] = ("\n".join(requirements) + "\n").encode()
+    members["resources/requirements.txt"] = _requirements(component, runtime).encode()
+    members["resources/MANIFEST"] = "".join(
+        f"{zlib.crc32(data):08x} {len(data)} {filename[len('resources/'):]}\n"
+        for filename, data in sorted(members.items()) if filename.startswith("resources/")).encode()
     with zipfile.ZipFile(fmu, "w", zipfile.ZIP_DEFLATED) as archive:
         for filename, data in members.items():
             info = zipfile.ZipInfo(filename, date_time=(2024, 1, 1, 0, 0, 0))
             info.compress_type = zipfile.ZIP_DEFLATED
-            if filename.endswith(".so"):
+            if ".so" in filename.rpartition("/")[2]:
                 info.external_attr = 0o755 << 16
             archive.writestr(info, data)
 
@@ -231,24 +282,41 @@ def pack_system(folder, fmu_dir=DEFAULT_OUTPUT, output=None):
     return output
 
 
-def main(argv=None):
-    from .orchestration.shipped import SYSTEMS
-
-    parser = argparse.ArgumentParser(prog="seacosim build", description=__doc__.splitlines()[0])
-    parser.add_argument("names", nargs="*", help=f"FMUs to build, of {', '.join(COMPONENTS)} (default: all)")
+def add_arguments(parser):
+    """The options of `seacosim build` (this module's main and the CLI's subcommand)."""
+    parser.add_argument("names", nargs="*", help=f"FMUs to build, of {', '.join(COMPONENTS)} (default: all, and the "
+                                                 "systems as .ssp)")
     parser.add_argument("--fmi", choices=("2", "3", "both"), default="both",
                         help="FMI version of the builds (default both; FMI 3.0 into the --output folder's name + 3)")
-    parser.add_argument("--output", type=Path, default=DEFAULT_OUTPUT, help="folder for the FMI 2.0 .fmu files")
+    parser.add_argument("--self-contained", action="store_true",
+                        help="each FMU carries its Python interpreter and packages (tens of MB), for hosts and "
+                             "machines without this Python; default: the FMUs use the host's Python (kB)")
+    parser.add_argument("--cpu", choices=sorted(ahead_of_time.LEVELS), default=ahead_of_time.DEFAULT_LEVEL,
+                        help=f"x86-64 level of the compiled kernels FMUs carry (default {ahead_of_time.DEFAULT_LEVEL}: "
+                             "AVX2 and FMA; a CPU without them runs the numpy path)")
+    parser.add_argument("--output", type=Path, default=DEFAULT_OUTPUT,
+                        help="folder for the FMI 2.0 .fmu files (default build/fmus)")
     parser.add_argument("--systems", type=Path, default=SYSTEMS_OUTPUT, help="folder for the packed .ssp systems")
-    args = parser.parse_args(argv)
+
+
+def run(args, parser):
+    """Build what `args` (add_arguments' options) ask for, printing each path."""
+    from .orchestration.shipped import SYSTEMS
+
     unknown = sorted(set(args.names) - set(COMPONENTS))
     if unknown:
         parser.error(f"unknown FMU {', '.join(unknown)}; known: {', '.join(COMPONENTS)}")
     versions = VERSIONS if args.fmi == "both" else (int(args.fmi),)
     for fmi in versions:
         for name in args.names or COMPONENTS:
-            print(build_fmu(name, args.output, fmi))
+            print(build_fmu(name, args.output, fmi, args.self_contained, args.cpu), flush=True)
     if not args.names:  # every system whose FMUs were all built now
         for name, folder in SYSTEMS.items():
             if {fmi_version(source) for source in system_sources(folder)} <= set(versions):
                 print(pack_system(folder, args.output, args.systems / f"{name}.ssp"))
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="seacosim build", description=__doc__.splitlines()[0])
+    add_arguments(parser)
+    run(parser.parse_args(argv), parser)

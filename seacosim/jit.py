@@ -4,8 +4,9 @@ A model function marked ``@jitable`` stays a plain Python function (the FMUs and
 plain-Python path call it as such, with floats or numpy arrays). Code that compiles
 (the batch engine, the LUT search, the MPC prediction) calls ``numba_enabled()`` first:
 that imports numba and registers every marked function, so jitted code calling one
-compiles it inline. Nothing else imports numba, so an FMU whose host has numba installed
-does not pay for importing it (0.13 s -> 0.5 s per first instantiation).
+compiles it inline. Nothing else imports numba. Inside an FMU numba is never imported, even
+where the host has it: no host waits for a compile (an FMU carries its compiled kernels,
+`ahead_of_time.py`, or runs numpy).
 
 Before numba is imported, Intel's SVML (PyPI's icc_rt, installed in the environment's
 lib/) is loaded where present: numba then vectorises sin and cos across trajectories
@@ -18,6 +19,8 @@ import importlib.util
 import os
 import sys
 from pathlib import Path
+
+from . import fmu_runtime
 
 _MARKED = []
 _REGISTER = []  # numba's register_jitable once enabled
@@ -69,7 +72,9 @@ def cache_dir():
 
 def numba_enabled():
     """Import numba (SVML first) and register every marked function; returns the numba module.
-    Raises ImportError when numba is not installed."""
+    Raises ImportError when numba is not installed, and inside an FMU."""
+    if fmu_runtime.inside_fmu():
+        raise ImportError("numba is not used inside an FMU")
     if not _REGISTER:
         if "numba" not in sys.modules:
             _load_svml()

@@ -3,7 +3,8 @@
 [a_min, a_max]; the first 10 s of the optimal sequence are applied, then the problem is solved
 again. The prediction is the project's own plant and power model (`fmus/medusa_plant/model.py`,
 `fmus/thruster_power/model.py`), compiled by numba as in the batch engine where numba is
-installed (plain numpy otherwise); the optimiser is scipy's L-BFGS-B with box bounds, its
+installed (plain numpy otherwise; an FMU carries it compiled ahead of time,
+`ahead_of_time_exports`); the optimiser is scipy's L-BFGS-B with box bounds, its
 gradient by central differences, each pair run from the nominal run's state at its sample
 (`prediction_kernel.gradient`).
 """
@@ -14,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import minimize
 
+from ... import ahead_of_time
 from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
 from ...fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
@@ -82,19 +84,45 @@ def _numpy_gradient(state, commands, settings, plant, power, h):
     return (costs[:n] - costs[n:]) / (2 * h)
 
 
-def _compiled():
-    """(cost, gradient): compiled by numba where it is installed (0.06 s a plan from chi0w),
-    cached on disk (`prediction_kernel.py`), else numpy."""
-    try:
-        numba = numba_enabled()
-    except ImportError:  # an FMU host without numba
-        return _window_cost, _numpy_gradient
+AHEAD_OF_TIME = "mpc_prediction"  # the compiled module an FMU carries (ahead_of_time.py)
+
+
+def _kernel(numba):
+    """The prediction kernel compiled by numba, cached on disk (`prediction_kernel.py`)."""
     # the files whose functions the prediction inlines: a change to any is a new cache entry
-    kernel = cached_kernel_module(Path(__file__).with_name("prediction_kernel.py"), "mpc",
-                                  {"numba": numba, "np": np, "window_cost": _window_cost,
-                                   "window_samples": _window_samples, "window_objective": _window_objective},
-                                  source_files(_window_cost, step, vehicle_power, saturate))
+    return cached_kernel_module(Path(__file__).with_name("prediction_kernel.py"), "mpc",
+                                {"numba": numba, "np": np, "window_cost": _window_cost,
+                                 "window_samples": _window_samples, "window_objective": _window_objective},
+                                source_files(_window_cost, step, vehicle_power, saturate))
+
+
+def _compiled():
+    """(cost, gradient): an FMU's module compiled ahead of time where it carries one this CPU
+    runs, else numba's where it is installed (0.06 s a plan from chi0w), else numpy."""
+    kernel = ahead_of_time.load(AHEAD_OF_TIME)
+    if kernel is not None:
+        return kernel.cost, kernel.gradient
+    try:
+        kernel = _kernel(numba_enabled())
+    except ImportError:  # a host without numba, or inside an FMU
+        return _window_cost, _numpy_gradient
     return kernel.cost, kernel.gradient
+
+
+def ahead_of_time_exports():
+    """(exports, what, numpy slowdown, source files) of the prediction for `ahead_of_time.compile_kernel`."""
+    numba = numba_enabled()
+    from numba import types, typeof
+
+    kernel = _kernel(numba)
+    array = types.float64[:]
+    arguments = (array, array, typeof(MpcSettings(failed_thruster=FAILED_STARBOARD)), typeof(MedusaParams()),
+                 typeof(PowerParams()))
+    exports = {"cost": (kernel.cost.py_func, types.float64(*arguments)),
+               "gradient": (kernel.gradient.py_func, array(*arguments, types.float64))}
+    sources = [Path(__file__).with_name("prediction_kernel.py"), *source_files(_window_cost, step, vehicle_power,
+                                                                                saturate)]
+    return exports, "MPC prediction", "about 20x", sources
 
 
 _COST, _GRADIENT = _compiled()

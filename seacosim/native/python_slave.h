@@ -13,13 +13,22 @@
  *   CallError, logged as the reason itself;
  * - a NULL instance, or a pointer that is not a live instance of this library (freed, say),
  *   gives Error; so does an FMU state pointer that is not a live state made by a seacosim FMU;
- * - a host without Python (a C program) needs no LD_PRELOAD: libpython (recorded at build time
- *   in resources/loader.txt, or $SEACOSIM_LIBPYTHON) is loaded and initialised as the
- *   interpreter recorded there (or $SEACOSIM_PYTHON), so that its environment's packages
- *   (numpy, ...) are found.
+ * - a host without Python (a C program) needs no LD_PRELOAD: a self-contained FMU (seacosim
+ *   build --self-contained) starts the interpreter it carries (resources/runtime/: libpython, the
+ *   standard library its slave imports), isolated from the host's environment, with its home in
+ *   the FMU's own folder; another FMU loads the libpython recorded at build time in
+ *   resources/loader.txt (or $SEACOSIM_LIBPYTHON) as the interpreter recorded there (or
+ *   $SEACOSIM_PYTHON), so that its environment's packages (numpy, ...) are found;
+ * - the interpreter is started once per process, under one lock that every seacosim FMU binary in
+ *   the process shares (a GNU unique symbol: one object however many copies of the binary a host
+ *   loads, each RTLD_LOCAL), so several threads may instantiate their first FMUs at once;
+ * - every file of resources/ is checked against resources/MANIFEST (CRC-32 and size, written by
+ *   the build) before any of it is loaded, once per folder and process: a damaged member gives
+ *   NULL with its name logged, never a crash inside a damaged library.
  *
  * Python is called through symbols looked up at run time (the stable C API), so neither binary
- * has a link to libpython or needs Python headers, and both work with any Python 3.8+. Linux only.
+ * has a link to libpython or needs Python headers; the FMUs' Python code needs 3.11 or newer
+ * (3.9 and 3.10 start and refuse with the reason). Linux only.
  * The statuses are FMI 2.0's and FMI 3.0's common codes: OK 0, Warning 1, Discard 2, Error 3.
  */
 #ifndef SEACOSIM_PYTHON_SLAVE_H
@@ -30,6 +39,7 @@
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdbool.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -93,7 +103,10 @@ typedef long Py_ssize_t;
 PY_FUNCTIONS(PY_POINTER)
 static PyObject* py_None;
 
-static pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+/* The interpreter's start, one for the process: a GNU unique object is one object shared by every
+ * binary that defines it (the FMI 2.0 and 3.0 binaries of all seacosim FMUs), even RTLD_LOCAL. */
+EXPORT pthread_mutex_t seacosim_python_start_lock = PTHREAD_MUTEX_INITIALIZER;
+__asm__(".type seacosim_python_start_lock, %gnu_unique_object");
 
 /* ---- one FMU instance ---- */
 #define INSTANCE_MAGIC 0x5EAC1A57u /* set while the instance lives: a freed or foreign pointer is refused */
@@ -180,6 +193,116 @@ static int is_file(const char* path) {
     return stat(path, &s) == 0 && S_ISREG(s.st_mode);
 }
 
+/* ---- the bundle's integrity: resources/MANIFEST lists "crc32 size path" for each file ---- */
+
+static uint32_t crc_table[8][256];
+
+static void crc_init(void) {
+    for (uint32_t i = 0; i < 256; ++i) {
+        uint32_t c = i;
+        for (int k = 0; k < 8; ++k) c = c & 1 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+        crc_table[0][i] = c;
+    }
+    for (uint32_t i = 0; i < 256; ++i)
+        for (int t = 1; t < 8; ++t) crc_table[t][i] = (crc_table[t - 1][i] >> 8) ^ crc_table[0][crc_table[t - 1][i] & 0xFF];
+}
+
+/* zlib's CRC-32 (what the build writes), eight bytes a round (slicing-by-8, little-endian) */
+static uint32_t crc32_update(uint32_t crc, const unsigned char* p, size_t n) {
+    crc = ~crc;
+    for (; n >= 8; n -= 8, p += 8) {
+        uint32_t lo, hi;
+        memcpy(&lo, p, 4);
+        memcpy(&hi, p + 4, 4);
+        lo ^= crc;
+        crc = crc_table[7][lo & 0xFF] ^ crc_table[6][(lo >> 8) & 0xFF] ^ crc_table[5][(lo >> 16) & 0xFF] ^
+              crc_table[4][lo >> 24] ^ crc_table[3][hi & 0xFF] ^ crc_table[2][(hi >> 8) & 0xFF] ^
+              crc_table[1][(hi >> 16) & 0xFF] ^ crc_table[0][hi >> 24];
+    }
+    while (n--) crc = crc_table[0][(crc ^ *p++) & 0xFF] ^ (crc >> 8);
+    return ~crc;
+}
+
+/* 1 if `path` has `size` bytes whose CRC-32 is `expected` */
+static int file_matches(const char* path, uint32_t expected, unsigned long long size) {
+    static unsigned char buffer[1 << 16];
+    static pthread_mutex_t buffer_lock = PTHREAD_MUTEX_INITIALIZER;
+    FILE* f = fopen(path, "rb");
+    if (!f) return 0;
+    pthread_mutex_lock(&buffer_lock);
+    uint32_t crc = 0;
+    unsigned long long total = 0;
+    size_t n;
+    while ((n = fread(buffer, 1, sizeof buffer, f)) > 0) {
+        crc = crc32_update(crc, buffer, n);
+        total += n;
+    }
+    pthread_mutex_unlock(&buffer_lock);
+    int ok = !ferror(f) && total == size && crc == expected;
+    fclose(f);
+    return ok;
+}
+
+/* The folders whose MANIFEST held (by the MANIFEST's inode and time): checked once per process. */
+#define VERIFIED_MAX 64
+static struct { char path[PATH_MAX]; ino_t inode; struct timespec mtime; } verified[VERIFIED_MAX];
+static int verified_count;
+static pthread_mutex_t verified_lock = PTHREAD_MUTEX_INITIALIZER;
+
+/* 1 if every file resources/MANIFEST lists is there as built (an FMU built without a MANIFEST
+ * passes); else 0 with the first damaged or missing member logged. */
+static int verify_bundle(const char* resources, const Host* host, const char* instance) {
+    static pthread_once_t once = PTHREAD_ONCE_INIT;
+    char manifest[PATH_MAX + 16], line[PATH_MAX + 64], file[2 * PATH_MAX + 2];
+    struct stat s;
+    snprintf(manifest, sizeof manifest, "%s/MANIFEST", resources);
+    if (stat(manifest, &s) != 0) return 1;
+    pthread_mutex_lock(&verified_lock);
+    for (int i = 0; i < verified_count; ++i)
+        if (strcmp(verified[i].path, resources) == 0 && verified[i].inode == s.st_ino &&
+            verified[i].mtime.tv_sec == s.st_mtim.tv_sec && verified[i].mtime.tv_nsec == s.st_mtim.tv_nsec) {
+            pthread_mutex_unlock(&verified_lock);
+            return 1;
+        }
+    pthread_mutex_unlock(&verified_lock);
+    pthread_once(&once, crc_init);
+    FILE* f = fopen(manifest, "r");
+    if (!f) {
+        log_error(host, instance, "cannot read %s", manifest);
+        return 0;
+    }
+    int ok = 1;
+    while (ok && fgets(line, sizeof line, f)) {
+        unsigned int crc;
+        unsigned long long size;
+        int offset = 0;
+        line[strcspn(line, "\r\n")] = 0;
+        if (!line[0]) continue;
+        if (sscanf(line, "%8x %llu %n", &crc, &size, &offset) != 2 || !offset || strstr(line + offset, "..")) {
+            log_error(host, instance, "%s is damaged (line \"%.80s\")", manifest, line);
+            ok = 0;
+        } else {
+            snprintf(file, sizeof file, "%s/%s", resources, line + offset);
+            if (!file_matches(file, crc, size)) {
+                log_error(host, instance, "the FMU's member resources/%s is missing or damaged (not the %llu bytes "
+                                          "with CRC-32 %08x that were built): extract the FMU again",
+                          line + offset, size, crc);
+                ok = 0;
+            }
+        }
+    }
+    fclose(f);
+    if (ok) {
+        pthread_mutex_lock(&verified_lock);
+        int slot = verified_count < VERIFIED_MAX ? verified_count++ : VERIFIED_MAX - 1;
+        snprintf(verified[slot].path, sizeof verified[slot].path, "%s", resources);
+        verified[slot].inode = s.st_ino;
+        verified[slot].mtime = s.st_mtim;
+        pthread_mutex_unlock(&verified_lock);
+    }
+    return ok;
+}
+
 /* ---- Python ---- */
 
 static int resolve_python(void) {
@@ -190,19 +313,38 @@ static int resolve_python(void) {
     return py_None != NULL;
 }
 
-/* Make sure the process has an initialised Python whose GIL is free; 0 with a logged reason if not. */
+/* Set the int flag `name` of the legacy configuration (before Py_InitializeEx), where it exists. */
+static void set_flag(const char* name, int value) {
+    int* flag = (int*)dlsym(RTLD_DEFAULT, name);
+    if (flag) *flag = value;
+}
+
+/* Make sure the process has an initialised Python whose GIL is free; 0 with a logged reason if
+ * not. Called under seacosim_python_start_lock. */
 static int ensure_python(const char* resources, const Host* host, const char* instance) {
-    char python[PATH_MAX], libpython[PATH_MAX];
-    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) { /* a host without Python: load the recorded libpython */
+    char python[PATH_MAX], libpython[PATH_MAX], runtime[PATH_MAX], home[PATH_MAX];
+    home[0] = 0;
+    if (!dlsym(RTLD_DEFAULT, "Py_IsInitialized")) { /* a host without Python */
+        setting(resources, "runtime", runtime, sizeof runtime);
         setting(resources, "libpython", libpython, sizeof libpython);
-        if (getenv("SEACOSIM_LIBPYTHON")) snprintf(libpython, sizeof libpython, "%s", getenv("SEACOSIM_LIBPYTHON"));
+        if (runtime[0]) { /* self-contained: the FMU's own interpreter, whatever the environment says */
+            char file[PATH_MAX];
+            snprintf(home, sizeof home, "%s/%s", resources, runtime);
+            snprintf(file, sizeof file, "%s/%s", home, libpython);
+            snprintf(libpython, sizeof libpython, "%s", file);
+        } else if (getenv("SEACOSIM_LIBPYTHON")) {
+            snprintf(libpython, sizeof libpython, "%s", getenv("SEACOSIM_LIBPYTHON"));
+        }
         if (!libpython[0]) {
             log_error(host, instance, "this host has no Python and the FMU names no libpython (built with a static "
-                                      "Python): set SEACOSIM_LIBPYTHON to a libpython3 shared library");
+                                      "Python): set SEACOSIM_LIBPYTHON to a libpython3 shared library, or build the "
+                                      "FMU with seacosim build --self-contained");
             return 0;
         }
         if (!dlopen(libpython, RTLD_NOW | RTLD_GLOBAL | RTLD_NODELETE)) {
-            log_error(host, instance, "cannot load libpython %s (set SEACOSIM_LIBPYTHON): %s", libpython, dlerror());
+            log_error(host, instance, "cannot load libpython %s (%s): %s", libpython,
+                      home[0] ? "the FMU's own" : "set SEACOSIM_LIBPYTHON, or build the FMU with --self-contained",
+                      dlerror());
             return 0;
         }
     }
@@ -211,21 +353,33 @@ static int ensure_python(const char* resources, const Host* host, const char* in
         return 0;
     }
     if (py_Py_IsInitialized()) return 1;
-    /* the interpreter's path decides its prefix, so that a virtual environment's packages are found */
-    setting(resources, "python", python, sizeof python);
-    if (getenv("SEACOSIM_PYTHON")) snprintf(python, sizeof python, "%s", getenv("SEACOSIM_PYTHON"));
     wchar_t* (*decode)(const char*, size_t*) = (wchar_t * (*)(const char*, size_t*)) dlsym(RTLD_DEFAULT, "Py_DecodeLocale");
     void (*set_program_name)(const wchar_t*) = (void (*)(const wchar_t*))dlsym(RTLD_DEFAULT, "Py_SetProgramName");
+    void (*set_home)(const wchar_t*) = (void (*)(const wchar_t*))dlsym(RTLD_DEFAULT, "Py_SetPythonHome");
     void (*initialize)(int) = (void (*)(int))dlsym(RTLD_DEFAULT, "Py_InitializeEx");
     void* (*save_thread)(void) = (void* (*)(void))dlsym(RTLD_DEFAULT, "PyEval_SaveThread");
-    if (!initialize || !save_thread) {
-        log_error(host, instance, "the loaded libpython lacks Py_InitializeEx or PyEval_SaveThread");
+    if (!initialize || !save_thread || !decode) {
+        log_error(host, instance, "the loaded libpython lacks Py_InitializeEx, PyEval_SaveThread or Py_DecodeLocale");
         return 0;
     }
-    if (python[0] && decode && set_program_name) {
-        static wchar_t* program; /* Python keeps the pointer */
-        program = decode(python, NULL);
-        if (program) set_program_name(program);
+    static wchar_t* name; /* Python keeps the pointers */
+    if (home[0]) {
+        /* isolated: the host's PYTHONPATH, PYTHONHOME, user site and site-packages stay out, and
+         * nothing is written into the FMU's folder (which may be read-only) */
+        if (!set_home || !(name = decode(home, NULL))) {
+            log_error(host, instance, "cannot set the FMU's Python home %s", home);
+            return 0;
+        }
+        set_flag("Py_IgnoreEnvironmentFlag", 1);
+        set_flag("Py_NoUserSiteDirectory", 1);
+        set_flag("Py_NoSiteFlag", 1);
+        set_flag("Py_DontWriteBytecodeFlag", 1);
+        set_home(name);
+    } else {
+        /* the interpreter's path decides its prefix, so that a virtual environment's packages are found */
+        setting(resources, "python", python, sizeof python);
+        if (getenv("SEACOSIM_PYTHON")) snprintf(python, sizeof python, "%s", getenv("SEACOSIM_PYTHON"));
+        if (python[0] && set_program_name && (name = decode(python, NULL))) set_program_name(name);
     }
     initialize(0); /* 0: leave the host's signal handlers alone */
     save_thread(); /* every call below takes the GIL with PyGILState_Ensure */
@@ -343,6 +497,7 @@ static Instance* instantiate(const Host* host, const char* name, const char* tok
         log_error(host, name, "%s %s does not match this FMU's %s", token_name, token ? token : "(null)", expected);
         return NULL;
     }
+    if (!verify_bundle(resources, host, name)) return NULL;
     Instance* inst = calloc(1, sizeof *inst);
     if (!inst) return NULL;
     inst->magic = INSTANCE_MAGIC;
@@ -350,9 +505,9 @@ static Instance* instantiate(const Host* host, const char* name, const char* tok
     snprintf(inst->name, sizeof inst->name, "%s", name ? name : "");
     snprintf(inst->resources, sizeof inst->resources, "%s", resources);
     inst->visible = visible;
-    pthread_mutex_lock(&lock);
+    pthread_mutex_lock(&seacosim_python_start_lock);
     int ready = ensure_python(resources, host, name);
-    pthread_mutex_unlock(&lock);
+    pthread_mutex_unlock(&seacosim_python_start_lock);
     if (!ready) {
         free(inst);
         return NULL;
