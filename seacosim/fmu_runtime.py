@@ -85,14 +85,25 @@ def prepare(resources, name, requires):
     if missing:
         raise ImportError(f"{name} needs the Python packages {', '.join(requires)} in the host's Python; missing: "
                           f"{', '.join(missing)}{mismatch}")
-    own = carried is not None and os.path.realpath(sys.prefix) == os.path.realpath(runtime)
-    where = f"the FMU's own, {runtime}" if own else f"the host's, {sys.executable or sys.prefix}"
+    interpreter = sys.executable or sys.prefix
     packages = []
     for module in requires:
         imported = importlib.import_module(module)
-        source = "the FMU" if _under(imported.__file__, runtime) else "the host"
-        packages.append(f"{module} {getattr(imported, '__version__', '')} from {source}".replace("  ", " "))
-    REPORT.insert(0, ("ok", f"{name}: Python {sys.version.split()[0]} ({where}); {', '.join(packages)}{mismatch}"))
+        version = getattr(imported, "__version__", "")
+        packages.append(f"{module} {version} from {_whose(os.path.dirname(imported.__file__), runtime)}")
+    REPORT.insert(0, ("ok", f"{name}: Python {sys.version.split()[0]} from {_whose(interpreter, runtime)}; "
+                            f"{', '.join(packages)}{mismatch}"))
 
+
+def _whose(path, runtime):
+    """Which runtime `path` belongs to: this FMU's, another seacosim FMU's, or the host's."""
+    if _under(path, runtime) or os.path.realpath(path) == os.path.realpath(runtime):
+        return "this FMU"
+    folder = os.path.realpath(path)
+    while folder != os.path.dirname(folder):
+        if os.path.isfile(os.path.join(folder, DESCRIPTION)):
+            return f"another FMU ({folder})"
+        folder = os.path.dirname(folder)
+    return f"the host ({path})"
 
 __all__ = ["inside_fmu", "note", "prepare", "REPORT"]

@@ -10,6 +10,7 @@
  *   fmu3_host nan LIB RESOURCE_PATH TOKEN VR
  *       sets the Float64 VR to NaN and steps once: prints the statuses of the set and the step and
  *       the step's terminateSimulation
+ *   fmu3_host run ..., fmu3_host threads ...: host.h
  */
 #include <math.h>
 #include <stdbool.h>
@@ -24,7 +25,7 @@ typedef void* fmi3Instance;
 typedef uint32_t fmi3ValueReference;
 typedef void (*LogMessage)(void*, int, const char*, const char*);
 
-typedef struct {
+struct Fmu {
     fmi3Instance (*instantiate)(const char*, const char*, const char*, bool, bool, bool, bool,
                                 const fmi3ValueReference*, size_t, void*, LogMessage, void*);
     void (*free_instance)(fmi3Instance);
@@ -35,7 +36,7 @@ typedef struct {
     int (*do_step)(fmi3Instance, double, double, bool, bool*, bool*, bool*, double*);
     int (*terminate)(fmi3Instance);
     fmi3Instance c;
-} Fmu;
+};
 
 static void log_message(void* env, int status, const char* category, const char* message) {
     fprintf(stderr, "[%s %d %s] %s\n", (const char*)env, status, category, message);
@@ -60,9 +61,34 @@ static void initialise(Fmu* fmu) {
     check(fmu->exit_(fmu->c), "fmi3ExitInitializationMode");
 }
 
+static Fmu* fmu_new(void) { return calloc(1, sizeof(Fmu)); }
+static void fmu_load(Fmu* fmu, const char* lib, const char* resources, const char* token, const char* name) {
+    load(fmu, lib, resources, token, name);
+}
+static int fmu_instantiated(const Fmu* fmu) { return fmu->c != NULL; }
+static void fmu_initialise(Fmu* fmu) { initialise(fmu); }
+static void fmu_set(Fmu* fmu, const unsigned int* vr, size_t n, const double* values) {
+    check(fmu->set_float64(fmu->c, vr, n, values, n), "fmi3SetFloat64");
+}
+static void fmu_get(Fmu* fmu, const unsigned int* vr, size_t n, double* values) {
+    check(fmu->get_float64(fmu->c, vr, n, values, n), "fmi3GetFloat64");
+}
+static void fmu_step(Fmu* fmu, double t, double h) {
+    bool event, terminate, early;
+    double last;
+    check(fmu->do_step(fmu->c, t, h, true, &event, &terminate, &early, &last), "fmi3DoStep");
+}
+static void fmu_free(Fmu* fmu) {
+    fmu->terminate(fmu->c);
+    fmu->free_instance(fmu->c);
+    free(fmu);
+}
+
 int main(int argc, char** argv) {
     bool event, terminate, early;
     double last;
+    if (argc >= 2 && strcmp(argv[1], "run") == 0) return run_one(argc, argv);
+    if (argc >= 2 && strcmp(argv[1], "threads") == 0) return run_threads(argc, argv);
     if (argc == 5 && strcmp(argv[1], "instantiate") == 0) {
         Fmu fmu;
         load(&fmu, argv[2], argv[3], argv[4], "probe");

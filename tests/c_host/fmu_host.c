@@ -7,6 +7,7 @@
  *                 PLANT_VR(x y psi a_port a_starboard) CONTROLLER_VR(x y psi a_port a_starboard)
  *       the homing loop, Gauss-Seidel: plant outputs -> controller -> plant inputs, then both step;
  *       prints t x y psi a_port a_starboard per step, %.17g
+ *   fmu_host run ..., fmu_host threads ...: host.h
  */
 #include <stdarg.h>
 #include <stdio.h>
@@ -26,7 +27,7 @@ typedef struct {
     void* componentEnvironment;
 } Callbacks;
 
-typedef struct {
+struct Fmu {
     fmi2Component (*instantiate)(const char*, int, const char*, const char*, const Callbacks*, int, int);
     void (*free_instance)(fmi2Component);
     int (*setup)(fmi2Component, int, double, double, int, double);
@@ -37,7 +38,7 @@ typedef struct {
     int (*do_step)(fmi2Component, double, double, int);
     int (*terminate)(fmi2Component);
     fmi2Component c;
-} Fmu;
+};
 
 static void logger(void* env, const char* instance, int status, const char* category, const char* fmt, ...) {
     (void)env, (void)category;
@@ -65,7 +66,32 @@ static void load(Fmu* fmu, const char* path, const char* uri, const char* guid, 
     fmu->c = fmu->instantiate(name, 1 /* co-simulation */, guid, uri, &callbacks, 0, 1);
 }
 
+static Fmu* fmu_new(void) { return calloc(1, sizeof(Fmu)); }
+static void fmu_load(Fmu* fmu, const char* lib, const char* uri, const char* guid, const char* name) {
+    load(fmu, lib, uri, guid, name);
+}
+static int fmu_instantiated(const Fmu* fmu) { return fmu->c != NULL; }
+static void fmu_initialise(Fmu* fmu) {
+    check(fmu->setup(fmu->c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
+    check(fmu->enter(fmu->c), "fmi2EnterInitializationMode");
+    check(fmu->exit_(fmu->c), "fmi2ExitInitializationMode");
+}
+static void fmu_set(Fmu* fmu, const unsigned int* vr, size_t n, const double* values) {
+    check(fmu->set_real(fmu->c, vr, n, values), "fmi2SetReal");
+}
+static void fmu_get(Fmu* fmu, const unsigned int* vr, size_t n, double* values) {
+    check(fmu->get_real(fmu->c, vr, n, values), "fmi2GetReal");
+}
+static void fmu_step(Fmu* fmu, double t, double h) { check(fmu->do_step(fmu->c, t, h, 1), "fmi2DoStep"); }
+static void fmu_free(Fmu* fmu) {
+    fmu->terminate(fmu->c);
+    fmu->free_instance(fmu->c);
+    free(fmu);
+}
+
 int main(int argc, char** argv) {
+    if (argc >= 2 && strcmp(argv[1], "run") == 0) return run_one(argc, argv);
+    if (argc >= 2 && strcmp(argv[1], "threads") == 0) return run_threads(argc, argv);
     if (argc == 5 && strcmp(argv[1], "instantiate") == 0) {
         Fmu fmu;
         load(&fmu, argv[2], argv[3], argv[4], "probe");
@@ -86,11 +112,7 @@ int main(int argc, char** argv) {
     fmi2ValueReference pv[5], cv[5];
     loop_references(argv + 10, pv, cv);
     Fmu* both[] = {&plant, &controller};
-    for (int k = 0; k < 2; ++k) {
-        check(both[k]->setup(both[k]->c, 0, 0.0, 0.0, 0, 0.0), "fmi2SetupExperiment");
-        check(both[k]->enter(both[k]->c), "fmi2EnterInitializationMode");
-        check(both[k]->exit_(both[k]->c), "fmi2ExitInitializationMode");
-    }
+    for (int k = 0; k < 2; ++k) fmu_initialise(both[k]);
     double pose[3], commands[2];
     for (int i = 0; i <= steps; ++i) {
         double t = i * h;
