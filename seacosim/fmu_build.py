@@ -54,12 +54,18 @@ PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 # builders find it by its base class (pythonfmu3 by the text "class Name(... Fmi3Slave ...):")
 SLAVE_SCRIPT = '''"""{name} FMU (FMI {fmi}.0): seacosim's {module}, bundled as the package {package}."""
 
-from {package} import fmu_runtime as _runtime
+import sys as _sys
+import threading as _threading
 
-_runtime.prepare(__file__.rpartition("/")[0], "{name}", {requires!r})
+# one FMU's first import at a time in the process: two threads importing numpy at once (two
+# FMUs' first instances) can each meet the other's half-initialised modules
+with _sys.__dict__.setdefault("_seacosim_fmu_import_lock", _threading.RLock()):
+    from {package} import fmu_runtime as _runtime
 
-from {package}.{module} import {name} as _Component  # noqa: E402
-from {package}.fmi{fmi}_slave import Fmi{fmi}Slave  # noqa: E402
+    _runtime.prepare(__file__.rpartition("/")[0], "{name}", {requires!r})
+
+    from {package}.{module} import {name} as _Component
+    from {package}.fmi{fmi}_slave import Fmi{fmi}Slave
 
 
 class {name}(_Component, Fmi{fmi}Slave):

@@ -21,7 +21,11 @@ def _hidden():
     files = {line.rpartition("=> ")[2].strip() for line in listed.splitlines() if "libpython" in line}
     files |= {*glob.glob("/usr/lib/x86_64-linux-gnu/libpython*"), *glob.glob("/usr/bin/python*"),
               *glob.glob("/usr/local/bin/python*")}
-    return sorted(f for f in folders if Path(f).is_dir()), sorted(f for f in files if Path(f).exists())
+    folders = sorted(f for f in folders if Path(f).is_dir())
+    outermost = [f for f in folders if not any(Path(f).is_relative_to(g) and f != g for g in folders)]
+    # a link leads to its target, which gets /dev/null
+    files = {str(Path(f).resolve()) for f in files if Path(f).exists()}
+    return outermost, sorted(f for f in files if not any(Path(f).is_relative_to(g) for g in outermost))
 
 
 @lru_cache(maxsize=1)

@@ -133,12 +133,14 @@ def test_threads_of_a_host_without_python_instantiate_their_first_fmus_at_once(p
     for name in ("MedusaPlant", "FourierHoming", "ThrusterPower", "TortugaAllocation"):
         library, resources, model = unpacked(portable[2][name], tmp_path / name, 2)
         arguments += [library, resources, model.guid]
-    outcomes = {}
+    outcomes, logs = {}, []
     for _ in range(100):
         done = sandbox.run([hosts[2], "threads", threads, *arguments])
         key = (done.returncode, done.stdout.strip())
         outcomes[key] = outcomes.get(key, 0) + 1
-    assert outcomes == {(0, f"instantiated {threads} of {threads}"): 100}
+        if key[1] != f"instantiated {threads} of {threads}":
+            logs.append(done.stderr[-2000:])
+    assert outcomes == {(0, f"instantiated {threads} of {threads}"): 100}, logs[:2]
 
 
 def test_threads_of_both_fmi_versions_instantiate_at_once(portable, hosts, tmp_path):
