@@ -188,28 +188,29 @@ def test_a_python_of_another_version_gets_one_clear_line(portable, tmp_path):
     other = next((p for p in sorted(Path.home().glob(".pyenv/versions/3.1[2-9]*/bin/python3"))), None)
     if other is None:
         pytest.skip("no Python of another minor version on this machine (pyenv 3.12+)")
-    library, resources, model = unpacked(portable[2]["MpcHoming"], tmp_path / "mpc", 2)
+    library, resources, model = unpacked(portable[3]["MpcHoming"], tmp_path / "mpc", 3)
     probe = f"""
 import ctypes
-LOG = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
+LOG = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p)
 lines = []
-logger = LOG(lambda env, name, status, category, message: lines.append(message.decode()))
-class Callbacks(ctypes.Structure):
-    _fields_ = [("logger", LOG), ("allocate", ctypes.c_void_p), ("free", ctypes.c_void_p),
-                ("step", ctypes.c_void_p), ("env", ctypes.c_void_p)]
+logger = LOG(lambda env, status, category, message: lines.append(message.decode()))
 lib = ctypes.CDLL({str(library)!r})
-lib.fmi2Instantiate.restype = ctypes.c_void_p
-callbacks = Callbacks(logger, None, None, None, None)
-c = lib.fmi2Instantiate(b"other", 1, {model.guid.encode()!r}, {resources.encode()!r}, ctypes.byref(callbacks), 0, 0)
+lib.fmi3InstantiateCoSimulation.restype = ctypes.c_void_p
+lib.fmi3InstantiateCoSimulation.argtypes = [ctypes.c_char_p, ctypes.c_char_p, ctypes.c_char_p, ctypes.c_bool,
+    ctypes.c_bool, ctypes.c_bool, ctypes.c_bool, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p, LOG,
+    ctypes.c_void_p]
+c = lib.fmi3InstantiateCoSimulation(b"other", {model.guid.encode()!r}, {resources.encode()!r}, False, True, False,
+                                    False, None, 0, None, logger, None)
 print("NULL" if not c else "instance")
 print(*lines, sep="\\n")
 """
     done = subprocess.run([str(other), "-c", probe], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
     lines = done.stdout.splitlines()
-    assert lines[0] == "NULL" and len(lines) == 2
+    assert lines[0] == "NULL" and len(lines) == 2, lines
     assert "MpcHoming needs the Python packages numpy, scipy" in lines[1]
-    assert f"the FMU carries them for Python {sys.version.split()[0]}" in lines[1] and "this host runs Python 3.1" in lines[1]
+    assert f"the FMU carries them for Python {sys.version.split()[0]}" in lines[1]
+    assert f"this host runs Python {other.parent.parent.name}" in lines[1]
 
 
 def test_a_cpu_without_the_compiled_prediction_s_instructions_runs_numpy(hosts, tmp_path):
@@ -236,9 +237,11 @@ def test_a_damaged_member_gives_null_and_its_name(portable, hosts, tmp_path):
         done = sandbox.run([hosts[fmi], "instantiate", library, resources, model.guid])
         assert (done.returncode, done.stdout.strip()) == (0, "NULL"), done.stderr[-2000:]
         assert f"member resources/{damaged.relative_to(root).as_posix()} is missing or damaged" in done.stderr
-        (root / "loader.txt").unlink()  # and a member missing
+        missing = next(root.glob("runtime/lib/python3*/site-packages/numpy/__init__.pyc"))
+        missing.unlink()
         done = sandbox.run([hosts[fmi], "instantiate", library, resources, model.guid])
-        assert done.stdout.strip() == "NULL" and "resources/loader.txt is missing or damaged" in done.stderr
+        assert done.stdout.strip() == "NULL"
+        assert f"member resources/{missing.relative_to(root).as_posix()} is missing or damaged" in done.stderr
 
 
 def test_a_read_only_folder_runs_and_nothing_is_written_there(portable, hosts, tmp_path):
@@ -260,7 +263,9 @@ def test_requirements_and_sizes(portable):
         assert text.startswith(f"# Self-contained: this FMU carries Python {sys.version.split()[0]}")
         assert "libc.so.6" in text and "glibc 2." in text
         assert set(COMPONENTS[name].requires) <= {p.lower() for p in described["packages"]}
-        assert not [n for n in names if "__pycache__" in n or "/tests/" in n or n.endswith(".py")
-                    and "/runtime/" in n]
+        assert not [n for n in names if "__pycache__" in n or n.endswith(".py") and "/runtime/" in n]
+        imported = {module.replace(".", "/") for module in described["modules"]}
+        tests = [n for n in names if "/tests/" in n]  # what of a package's tests its import reads, no more
+        assert all(n.partition("site-packages/")[2].removesuffix(".pyc") in imported for n in tests), tests
         sizes.append(f"{name} {Path(fmu).stat().st_size / 1e6:.1f} / {extracted / 1e6:.1f}")
     print("\nself-contained FMI 2.0 FMUs, MB zipped / extracted: " + ", ".join(sizes))
