@@ -15,8 +15,9 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/seacosim demo --output results
 
+# SELF_CONTAINED=1: FMUs that carry their own Python and packages (README, Self-contained FMUs)
 fmus: $(STAMP)
-	$(BIN)/seacosim build
+	$(BIN)/seacosim build $(if $(SELF_CONTAINED),--self-contained)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

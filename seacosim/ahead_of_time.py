@@ -11,8 +11,10 @@ every instance's log (`fmu_runtime.note`), and the component takes its numpy pat
 Inside an FMU numba is never imported (`jit.numba_enabled`): the carried module or numpy.
 """
 
+import hashlib
 import importlib.util
 import json
+import os
 import sys
 import sysconfig
 import tempfile
@@ -65,34 +67,55 @@ def load(tag, flags=None):
     return None
 
 
-_BUILT = {}  # (tag, level, sources' digest): {file name: bytes}, for both FMI versions of one build
+_COMPILED = {}  # key: {file name: bytes}, what this process compiled
 
 
-def compile_kernel(tag, exports, what, numpy_slowdown, digest, level=DEFAULT_LEVEL):
+def compile_kernel(tag, exports, what, numpy_slowdown, digest, level=DEFAULT_LEVEL, cache=None):
     """{file name: bytes} of the extension module `tag` exporting `exports` ({name: (python
-    function, numba signature)}) for `level`, and its description, for the bundle's compiled/;
-    `digest` names the sources, so one build compiles once for both FMI versions."""
-    key = (tag, level, digest)
-    if key not in _BUILT:
+    function, numba signature)}) for `level`, and its description, for the bundle's compiled/.
+    `digest` names the sources; with it, numba's version and this Python's ABI, a build reuses
+    what it compiled before into the folder `cache` (the build's own output: a rebuild, and the
+    other FMI version's build, compile nothing)."""
+    import numba
+
+    suffix = sysconfig.get_config_var("EXT_SUFFIX")
+    key = hashlib.sha256(f"{digest} {level} {numba.__version__} {suffix}".encode()).hexdigest()[:16]
+    files = {f"{tag}{suffix}": f"{tag}-{key}{suffix}", f"{tag}.json": f"{tag}-{key}.json"}
+    if key in _COMPILED:
+        built = _COMPILED[key]
+    elif cache is not None and all((Path(cache) / kept).is_file() for kept in files.values()):
+        built = {name: (Path(cache) / kept).read_bytes() for name, kept in files.items()}
+    else:
+        built = _COMPILED[key] = _compile(tag, exports, level, {
+            "what": what, "level": level, "flags": list(LEVELS[level]), "ext_suffix": suffix,
+            "numpy_slowdown": numpy_slowdown, "python": sys.version.split()[0], "sources": digest})
+    if cache is not None and not all((Path(cache) / kept).is_file() for kept in files.values()):
+        Path(cache).mkdir(parents=True, exist_ok=True)
+        for name, kept in files.items():
+            staged = Path(cache) / f"{kept}.{os.getpid()}.tmp"
+            staged.write_bytes(built[name])
+            os.replace(staged, Path(cache) / kept)  # whole, even with two builds racing
+    return built
+
+
+def _compile(tag, exports, level, description):
+    """{file name: bytes} of the module and its description."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # numba.pycc's pending deprecation
+        from numba.pycc import CC
+    with tempfile.TemporaryDirectory(prefix=f"aot_{tag}_") as tmp:
+        cc = CC(tag)
+        cc.output_dir = tmp
+        cc.target_cpu = level
+        cc.verbose = False
+        for name, (function, signature) in exports.items():
+            cc.export(name, signature)(function)
         with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # numba.pycc's pending deprecation
-            from numba.pycc import CC
-        with tempfile.TemporaryDirectory(prefix=f"aot_{tag}_") as tmp:
-            cc = CC(tag)
-            cc.output_dir = tmp
-            cc.target_cpu = level
-            cc.verbose = False
-            for name, (function, signature) in exports.items():
-                cc.export(name, signature)(function)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                cc.compile()
-            suffix = sysconfig.get_config_var("EXT_SUFFIX")
-            description = {"what": what, "level": level, "flags": list(LEVELS[level]), "ext_suffix": suffix,
-                           "numpy_slowdown": numpy_slowdown, "python": sys.version.split()[0]}
-            _BUILT[key] = {f"{tag}{suffix}": (Path(tmp) / f"{tag}{suffix}").read_bytes(),
-                           f"{tag}.json": json.dumps(description, indent=1).encode()}
-    return _BUILT[key]
+            warnings.simplefilter("ignore")
+            cc.compile()
+        suffix = description["ext_suffix"]
+        return {f"{tag}{suffix}": (Path(tmp) / f"{tag}{suffix}").read_bytes(),
+                f"{tag}.json": json.dumps(description, indent=1).encode()}
 
 
 __all__ = ["DEFAULT_LEVEL", "LEVELS", "compile_kernel", "cpu_flags", "load"]

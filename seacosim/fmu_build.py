@@ -46,6 +46,7 @@ from .fmu_folders import archive_member, built_fmu, fmi_version, output_folder
 DEFAULT_OUTPUT = Path("build") / "fmus"
 SYSTEMS_OUTPUT = Path("build") / "systems"
 VERSIONS = (2, 3)
+COMPILED_CACHE = ".compiled"  # in the FMI 2.0 output folder: the compiled kernels of earlier builds
 # per FMI version: the builder's package, and where the Linux binary goes in the FMU
 PYTHONFMU = {2: "pythonfmu", 3: "pythonfmu3"}
 PLATFORM = {2: "linux64", 3: "x86_64-linux"}
@@ -137,15 +138,16 @@ def bundle_hash(name, files, fmi=2):
     return digest.hexdigest()[:12]
 
 
-def compiled_files(name, level=ahead_of_time.DEFAULT_LEVEL):
-    """{path in the bundle: bytes} of the kernels FMU `name` carries compiled for `level`."""
+def compiled_files(name, level=ahead_of_time.DEFAULT_LEVEL, cache=None):
+    """{path in the bundle: bytes} of the kernels FMU `name` carries compiled for `level`
+    (compiled once into the folder `cache`)."""
     component = COMPONENTS[name]
     if not component.compiled:
         return {}
     module = importlib.import_module(f"seacosim.{component.compiled}")
     exports, what, slowdown, sources = module.ahead_of_time_exports()
     digest = hashlib.sha256(b"".join(Path(source).read_bytes() for source in sources)).hexdigest()
-    built = ahead_of_time.compile_kernel(module.AHEAD_OF_TIME, exports, what, slowdown, digest, level)
+    built = ahead_of_time.compile_kernel(module.AHEAD_OF_TIME, exports, what, slowdown, digest, level, cache)
     return {f"{ahead_of_time.FOLDER}/{file}": data for file, data in built.items()}
 
 
@@ -172,7 +174,7 @@ def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2, self_contained=False, level=ah
     FmuBuilder = importlib.import_module(f"{PYTHONFMU[fmi]}.builder").FmuBuilder
 
     component = COMPONENTS[name]
-    files = {**bundle_files(name, fmi), **compiled_files(name, level)}
+    files = {**bundle_files(name, fmi), **compiled_files(name, level, Path(output) / COMPILED_CACHE)}
     digest = bundle_hash(name, files, fmi)
     package = f"seacosim_{name.lower()}_{digest}"
     output = output_folder(output, fmi)

@@ -92,7 +92,11 @@ def test_a_broken_bundle_gives_null_at_instantiate_with_the_reason_and_the_host_
     cases = {
         "no_resources": (dict(drop=("resources/",)), "loader.txt is missing or names no slave"),
         "no_slave_module": (dict(drop=(slave_module,)), "slave module"),
-        "no_slave_class": (dict(change=lambda text: text.replace(":FourierHoming", ":NoSuchSlave")), "NoSuchSlave"),
+        # without the MANIFEST the changed loader.txt is taken as it is
+        "no_slave_class": (dict(drop=("resources/MANIFEST",),
+                                change=lambda text: text.replace(":FourierHoming", ":NoSuchSlave")), "NoSuchSlave"),
+        "changed_member": (dict(change=lambda text: text.replace(":FourierHoming", ":NoSuchSlave")),
+                           "member resources/loader.txt is missing or damaged"),
         "wrong_guid": (dict(change=lambda text: text.replace("guid=", "guid=x")), "does not match this FMU's"),
     }
     for case, (how, reason) in cases.items():

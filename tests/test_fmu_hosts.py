@@ -302,3 +302,44 @@ def test_fmi3_c_host_gets_null_for_a_wrong_token_and_a_discard_for_nan(c_host3, 
     # the NaN is not taken (OK, an error logged naming it); the step is discarded, terminateSimulation set
     assert done.stdout.split() == ["0", "2", "1", "0"]
     assert "a_port = nan is not a finite number" in done.stderr
+
+
+def _libpythons():
+    """(version folder, libpython, its python) for every shared libpython this machine offers."""
+    found = []
+    for library in sorted(Path.home().glob(".pyenv/versions/*/lib/libpython*.so.1.0")) + \
+            sorted(Path("/usr/lib/x86_64-linux-gnu").glob("libpython*.so.1.0")):
+        version = library.name.removeprefix("libpython").split(".so")[0].rstrip("m")
+        home = library.parent.parent
+        python = home / "bin" / f"python{version}" if ".pyenv" in str(library) else Path(f"/usr/bin/python{version}")
+        found.append((f"{home.name if '.pyenv' in str(library) else 'system'} {version}", library, python))
+    return found
+
+
+def test_an_fmu_against_every_libpython_of_the_machine(c_host, fmus, tmp_path):
+    """An ordinary build in a C host pointed at each libpython (SEACOSIM_LIBPYTHON, SEACOSIM_PYTHON):
+    the build's environment runs it; every other Python gives NULL with the reason, never a crash."""
+    found = _libpythons()
+    if not found:
+        pytest.skip("no shared libpython on this machine besides the build's")
+    unpacked, model, lib = _unpacked(fmus["MedusaPlant"], tmp_path / "fmu")
+    outcomes = {}
+    for label, library, python in found + [("the build's environment", Path(_libpython_of_this()), Path(sys.executable))]:
+        done = subprocess.run([str(c_host), "instantiate", str(lib), (unpacked / "resources").as_uri(), model.guid],
+                              capture_output=True, text=True,
+                              env=dict(_c_env(), SEACOSIM_LIBPYTHON=str(library), SEACOSIM_PYTHON=str(python)))
+        assert done.returncode == 0 and done.stdout.strip() in ("instance", "NULL"), (label, done.stderr[-1500:])
+        reason = done.stderr.strip().splitlines()[-1] if done.stdout.strip() == "NULL" else "runs"
+        assert reason, label
+        outcomes[label] = reason
+    print("\n" + "\n".join(f"{label}: {reason}" for label, reason in outcomes.items()))
+    assert outcomes["the build's environment"] == "runs"
+    # a Python with numpy runs it (pyenv's 3.11 has its own); the others say why not
+    assert all(reason == "runs" or "missing: numpy" in reason or "lacks part of the Python C API" in reason
+               for reason in outcomes.values()), outcomes
+
+
+def _libpython_of_this():
+    import sysconfig
+
+    return str(Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME"))
