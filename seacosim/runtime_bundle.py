@@ -39,11 +39,16 @@ WHOLE = ("encodings",)  # standard-library packages carried whole
 LICENCE = re.compile(r"(LICEN[CS]E|COPYING|NOTICE|AUTHORS)", re.IGNORECASE)
 
 
+def _site_folders():
+    return [Path(folder) for folder in site.getsitepackages()]
+
+
 def _roots():
-    """(folder of this interpreter, folder in the runtime) for every place a carried file comes from."""
-    sites = [(Path(folder), SITE_DIR) for folder in site.getsitepackages()]
-    return sites + [(Path(sysconfig.get_config_var("DESTSHARED")), f"{VERSION_DIR}/lib-dynload"),
-                    (Path(sysconfig.get_paths()["stdlib"]), VERSION_DIR)]
+    """(folder of this interpreter, folder in the runtime) for every place a carried file comes
+    from, the innermost first (lib-dynload lies in the standard library's folder)."""
+    return [(folder, SITE_DIR) for folder in _site_folders()] + [
+        (Path(sysconfig.get_config_var("DESTSHARED")), f"{VERSION_DIR}/lib-dynload"),
+        (Path(sysconfig.get_paths()["stdlib"]), VERSION_DIR)]
 
 
 def _place(path):
@@ -59,7 +64,7 @@ def trace(resources, module, class_name, fmi):
     """What the slave `module:class_name` in the folder `resources` imports and opens when run."""
     script = Path(__file__).with_name("runtime_trace.py")
     done = subprocess.run([sys.executable, "-I", "-S", str(script), str(resources), module, class_name, str(fmi),
-                           *site.getsitepackages()], capture_output=True, text=True)
+                           *map(str, _site_folders())], capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"running {class_name}'s slave to see what it imports failed:\n{done.stderr[-3000:]}")
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -132,10 +137,10 @@ def runtime_files(traced):
     for path in traced["opened"]:
         if Path(path).is_file():
             _carry(files, path)
-    for place in [p for p in files if p.startswith(SITE_DIR)]:  # the shared libraries wheels bundle
-        top = place[len(SITE_DIR) + 1:].split("/")[0]
-        for root, _ in _roots()[:-2]:
-            for library in sorted((root / f"{top}.libs").glob("*")):
+    tops = {place[len(SITE_DIR) + 1:].split("/")[0] for place in files if place.startswith(SITE_DIR)}
+    for top in sorted(tops):  # the shared libraries wheels bundle (numpy.libs/, ...)
+        for folder in _site_folders():
+            for library in sorted((folder / f"{top}.libs").glob("*")):
                 _carry(files, library)
     versions = _packages(files)
     carried = [name for name, path in traced["modules"] if path and _place(path)]

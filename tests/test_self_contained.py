@@ -2,7 +2,8 @@
 sandbox that hides every Python of this machine (tests/sandbox.py) runs each of the nine, FMI 2.0
 and FMI 3.0, and the MEDUSA loop, as the ordinary build runs through fmpy; threads of such a
 host instantiate at once; the same FMUs in Python hosts (fmpy, libcosim, seacosim run, a Python
-with only fmpy, a Python of another version); and what must give NULL or a fallback, not a crash."""
+with only fmpy, a Python of another version); and what must give NULL or a fallback, not a crash.
+The test module is skipped where no sandbox can be made (it needs root and util-linux's unshare)."""
 
 import json
 import subprocess
@@ -19,7 +20,6 @@ import sandbox
 from seacosim import ahead_of_time
 from seacosim.components import COMPONENTS
 from seacosim.fmu_build import build_fmu, pack_system
-from seacosim.fmu_folders import fmi3_folder
 from seacosim.orchestration.shipped import SYSTEMS
 from test_fmu_hosts import FMPY, _compiled, _site_with, host_run
 
@@ -246,7 +246,7 @@ def test_a_damaged_member_gives_null_and_its_name(portable, hosts, tmp_path):
 
 def test_a_read_only_folder_runs_and_nothing_is_written_there(portable, hosts, tmp_path):
     folder = tmp_path / "ro"
-    rows, _, log = c_run(hosts[2], portable[2]["TortugaSteering"], folder, 2, read_only=True)
+    rows, _, _ = c_run(hosts[2], portable[2]["TortugaSteering"], folder, 2, read_only=True)
     assert rows.shape[0] == STEPS + 1
     assert not list(folder.rglob("__pycache__"))
 
@@ -269,3 +269,17 @@ def test_requirements_and_sizes(portable):
         assert all(n.partition("site-packages/")[2].removesuffix(".pyc") in imported for n in tests), tests
         sizes.append(f"{name} {Path(fmu).stat().st_size / 1e6:.1f} / {extracted / 1e6:.1f}")
     print("\nself-contained FMI 2.0 FMUs, MB zipped / extracted: " + ", ".join(sizes))
+
+
+def test_libcosim_runs_a_packed_system_of_self_contained_fmus_as_the_ordinary_one(portable, fmu_dir, tmp_path):
+    n = 2000
+    trajectories = []
+    for name, folder in (("portable", Path(portable[2]["MedusaPlant"]).parent), ("ordinary", fmu_dir)):
+        archive = pack_system(SYSTEMS["medusa_fourier"], folder, tmp_path / f"{name}.ssp")
+        subprocess.run([sys.executable, str(Path(__file__).with_name("libcosim_trajectory.py")), str(archive),
+                        str(tmp_path / f"{name}.npy"), str(n)], check=True, capture_output=True)
+        trajectories.append(np.load(tmp_path / f"{name}.npy"))
+    ours, theirs = trajectories
+    assert ours.shape == theirs.shape == (n, 6)
+    # relative to each signal's range, as test_cosim's libcosim check (libcosim steps from its own threads)
+    assert np.all(np.max(np.abs(ours - theirs), axis=0) / np.max(np.abs(theirs), axis=0) < 1e-9)
