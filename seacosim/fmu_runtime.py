@@ -56,6 +56,8 @@ def _carried(runtime):
 def _use(runtime, carried):
     """Append the runtime's folders to sys.path and import the modules the build saw imported from them."""
     for folder in carried["path"]:
+        if os.path.isabs(folder) or ".." in folder.split("/"):
+            raise ImportError(f"{os.path.join(runtime, DESCRIPTION)} is damaged: {folder!r} is not a folder of the runtime")
         path = os.path.join(runtime, folder)
         if path not in sys.path:
             sys.path.append(path)
@@ -85,7 +87,9 @@ def prepare(resources, name, requires):
     if missing:
         raise ImportError(f"{name} needs the Python packages {', '.join(requires)} in the host's Python; missing: "
                           f"{', '.join(missing)}{mismatch}")
-    interpreter = sys.executable or sys.prefix
+    # a started runtime's home is its prefix (sys.executable follows the host's argv or PYTHONEXECUTABLE)
+    own = os.path.isfile(os.path.join(sys.prefix, DESCRIPTION))
+    interpreter = sys.prefix if own else sys.executable or sys.prefix
     packages = []
     for module in requires:
         imported = importlib.import_module(module)

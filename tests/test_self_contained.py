@@ -6,6 +6,7 @@ with only fmpy, a Python of another version); and what must give NULL or a fallb
 The test module is skipped where no sandbox can be made (it needs root and util-linux's unshare)."""
 
 import json
+import os
 import subprocess
 import sys
 import zipfile
@@ -242,6 +243,31 @@ def test_a_damaged_member_gives_null_and_its_name(portable, hosts, tmp_path):
         done = sandbox.run([hosts[fmi], "instantiate", library, resources, model.guid])
         assert done.stdout.strip() == "NULL"
         assert f"member resources/{missing.relative_to(root).as_posix()} is missing or damaged" in done.stderr
+
+
+def test_a_tampered_runtime_gives_null_not_a_hang_or_an_exit(portable, hosts, tmp_path):
+    """Found by attacking the FMUs: a FIFO or a device in place of a member hung the check; a
+    module planted beside the carried ones, or a missing MANIFEST and a truncated libpython, ended
+    the host (Python's start exits on a failure, a damaged library raises SIGBUS)."""
+    fmu = portable[2]["MedusaPlant"]
+    encodings = "runtime/lib/python3.11/encodings/__init__"
+    cases = {
+        "fifo": (lambda root: (root / f"{encodings}.pyc").unlink() or os.mkfifo(root / f"{encodings}.pyc"),
+                 f"member resources/{encodings}.pyc is missing or damaged"),
+        "device": (lambda root: (root / f"{encodings}.pyc").unlink() or (root / f"{encodings}.pyc").symlink_to(
+            "/dev/zero"), f"member resources/{encodings}.pyc is missing or damaged"),
+        "planted": (lambda root: (root / f"{encodings}.py").write_text("raise ImportError('planted')\n"),
+                    f"holds resources/{encodings}.py, which it was not built with"),
+        "no manifest": (lambda root: (root / "MANIFEST").unlink() or os.truncate(
+            next(root.glob("runtime/lib/libpython*")), 100000), "MANIFEST is missing or not a file"),
+        "empty manifest": (lambda root: (root / "MANIFEST").write_text(""), "MANIFEST lists no resources/runtime/lib"),
+    }
+    for case, (tamper, reason) in cases.items():
+        library, resources, model = unpacked(fmu, tmp_path / case.replace(" ", "_"), 2)
+        tamper(tmp_path / case.replace(" ", "_") / "resources")
+        done = sandbox.run([hosts[2], "instantiate", library, resources, model.guid], timeout=60)
+        assert (done.returncode, done.stdout.strip()) == (0, "NULL"), (case, done.returncode, done.stderr[-2000:])
+        assert reason in done.stderr, (case, done.stderr[-2000:])
 
 
 def test_a_read_only_folder_runs_and_nothing_is_written_there(portable, hosts, tmp_path):

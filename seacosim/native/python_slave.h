@@ -35,6 +35,8 @@
 #define SEACOSIM_PYTHON_SLAVE_H
 
 #include <dlfcn.h>
+#include <fcntl.h>
+#include <ftw.h>
 #include <limits.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -44,6 +46,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 #include <wchar.h>
 
 #define EXPORT __attribute__((visibility("default")))
@@ -223,24 +226,29 @@ static uint32_t crc32_update(uint32_t crc, const unsigned char* p, size_t n) {
     return ~crc;
 }
 
-/* 1 if `path` has `size` bytes whose CRC-32 is `expected` */
+/* 1 if `path` is a regular file of `size` bytes whose CRC-32 is `expected`: never blocks on a
+ * FIFO nor reads a device or a file grown past its size. */
 static int file_matches(const char* path, uint32_t expected, unsigned long long size) {
     static unsigned char buffer[1 << 16];
     static pthread_mutex_t buffer_lock = PTHREAD_MUTEX_INITIALIZER;
-    FILE* f = fopen(path, "rb");
-    if (!f) return 0;
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) return 0;
+    struct stat s;
+    if (fstat(fd, &s) != 0 || !S_ISREG(s.st_mode) || (unsigned long long)s.st_size != size) {
+        close(fd);
+        return 0;
+    }
     pthread_mutex_lock(&buffer_lock);
     uint32_t crc = 0;
     unsigned long long total = 0;
-    size_t n;
-    while ((n = fread(buffer, 1, sizeof buffer, f)) > 0) {
-        crc = crc32_update(crc, buffer, n);
-        total += n;
+    ssize_t n;
+    while (total <= size && (n = read(fd, buffer, sizeof buffer)) > 0) {
+        crc = crc32_update(crc, buffer, (size_t)n);
+        total += (unsigned long long)n;
     }
     pthread_mutex_unlock(&buffer_lock);
-    int ok = !ferror(f) && total == size && crc == expected;
-    fclose(f);
-    return ok;
+    close(fd);
+    return total == size && crc == expected;
 }
 
 /* The folders whose MANIFEST held (by the MANIFEST's inode and time): checked once per process. */
@@ -249,14 +257,63 @@ static struct { char path[PATH_MAX]; ino_t inode; struct timespec mtime; } verif
 static int verified_count;
 static pthread_mutex_t verified_lock = PTHREAD_MUTEX_INITIALIZER;
 
-/* 1 if every file resources/MANIFEST lists is there as built (an FMU built without a MANIFEST
- * passes); else 0 with the first damaged or missing member logged. */
+/* The runtime's files as MANIFEST lists them, while nftw walks the folder (under walk_lock). */
+static struct { char** paths; size_t count, root; const char* extra; char found[PATH_MAX]; } walk;
+static pthread_mutex_t walk_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static int by_name(const void* a, const void* b) { return strcmp(*(char* const*)a, *(char* const*)b); }
+
+static int unlisted(const char* path, const struct stat* s, int kind, struct FTW* at) {
+    (void)s, (void)at;
+    if (kind == FTW_D || kind == FTW_DP) return 0;
+    const char* relative = path + walk.root;
+    if (!bsearch(&relative, walk.paths, walk.count, sizeof *walk.paths, by_name)) {
+        snprintf(walk.found, sizeof walk.found, "%s", relative);
+        return 1;
+    }
+    return 0;
+}
+
+/* 1 if the runtime folder holds only the files MANIFEST lists (a planted module would run
+ * before any check of the slave's); else 0 with the first other file logged. */
+static int runtime_is_as_built(const char* resources, const char* runtime, char** paths, size_t count,
+                               const Host* host, const char* instance) {
+    char folder[PATH_MAX + 8];
+    snprintf(folder, sizeof folder, "%s/%s", resources, runtime);
+    pthread_mutex_lock(&walk_lock);
+    qsort(paths, count, sizeof *paths, by_name);
+    walk.paths = paths;
+    walk.count = count;
+    walk.root = strlen(resources) + 1;
+    walk.found[0] = 0;
+    int walked = nftw(folder, unlisted, 16, FTW_PHYS);
+    int ok = walked == 0;
+    if (walked > 0)
+        log_error(host, instance, "the FMU's folder holds resources/%s, which it was not built with (not in its "
+                                  "MANIFEST): extract the FMU again", walk.found);
+    else if (walked < 0)
+        log_error(host, instance, "cannot read the FMU's folder %s", folder);
+    pthread_mutex_unlock(&walk_lock);
+    return ok;
+}
+
+/* 1 if every file resources/MANIFEST lists is there as built (an ordinary FMU built without a
+ * MANIFEST passes; a self-contained one must have one, listing its libpython, and its runtime
+ * folder must hold nothing else); else 0 with the first damaged, missing or extra member logged. */
 static int verify_bundle(const char* resources, const Host* host, const char* instance) {
     static pthread_once_t once = PTHREAD_ONCE_INIT;
-    char manifest[PATH_MAX + 16], line[PATH_MAX + 64], file[2 * PATH_MAX + 2];
+    char manifest[PATH_MAX + 16], line[PATH_MAX + 64], file[2 * PATH_MAX + 2], runtime[PATH_MAX], libpython[PATH_MAX];
+    char wanted[2 * PATH_MAX + 2];
     struct stat s;
+    setting(resources, "runtime", runtime, sizeof runtime);
+    setting(resources, "libpython", libpython, sizeof libpython);
+    snprintf(wanted, sizeof wanted, "%s/%s", runtime, libpython);
     snprintf(manifest, sizeof manifest, "%s/MANIFEST", resources);
-    if (stat(manifest, &s) != 0) return 1;
+    if (stat(manifest, &s) != 0 && !runtime[0]) return 1;
+    if (stat(manifest, &s) != 0 || !S_ISREG(s.st_mode)) {
+        log_error(host, instance, "%s is missing or not a file: extract the FMU again", manifest);
+        return 0;
+    }
     pthread_mutex_lock(&verified_lock);
     for (int i = 0; i < verified_count; ++i)
         if (strcmp(verified[i].path, resources) == 0 && verified[i].inode == s.st_ino &&
@@ -266,32 +323,56 @@ static int verify_bundle(const char* resources, const Host* host, const char* in
         }
     pthread_mutex_unlock(&verified_lock);
     pthread_once(&once, crc_init);
-    FILE* f = fopen(manifest, "r");
+    int fd = open(manifest, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    FILE* f = fd < 0 ? NULL : fdopen(fd, "r");
     if (!f) {
+        if (fd >= 0) close(fd);
         log_error(host, instance, "cannot read %s", manifest);
         return 0;
     }
-    int ok = 1;
+    int ok = 1, has_libpython = !runtime[0];
+    size_t count = 0, capacity = 0, prefix = strlen(runtime);
+    char** paths = NULL;
     while (ok && fgets(line, sizeof line, f)) {
         unsigned int crc;
         unsigned long long size;
         int offset = 0;
         line[strcspn(line, "\r\n")] = 0;
         if (!line[0]) continue;
-        if (sscanf(line, "%8x %llu %n", &crc, &size, &offset) != 2 || !offset || strstr(line + offset, "..")) {
+        const char* name = line;
+        if (sscanf(line, "%8x %llu %n", &crc, &size, &offset) != 2 || !offset || strstr(line + offset, "..") ||
+            line[offset] == '/') {
             log_error(host, instance, "%s is damaged (line \"%.80s\")", manifest, line);
             ok = 0;
-        } else {
-            snprintf(file, sizeof file, "%s/%s", resources, line + offset);
-            if (!file_matches(file, crc, size)) {
-                log_error(host, instance, "the FMU's member resources/%s is missing or damaged (not the %llu bytes "
-                                          "with CRC-32 %08x that were built): extract the FMU again",
-                          line + offset, size, crc);
-                ok = 0;
+            continue;
+        }
+        name = line + offset;
+        snprintf(file, sizeof file, "%s/%s", resources, name);
+        if (!file_matches(file, crc, size)) {
+            log_error(host, instance, "the FMU's member resources/%s is missing or damaged (not the %llu bytes "
+                                      "with CRC-32 %08x that were built): extract the FMU again", name, size, crc);
+            ok = 0;
+            continue;
+        }
+        has_libpython |= strcmp(name, wanted) == 0;
+        if (runtime[0] && strncmp(name, runtime, prefix) == 0 && name[prefix] == '/') {
+            if (count == capacity) {
+                capacity = capacity ? 2 * capacity : 1024;
+                char** grown = realloc(paths, capacity * sizeof *paths);
+                if (!grown) ok = 0;
+                else paths = grown;
             }
+            if (ok && !(paths[count++] = strdup(name))) ok = 0;
         }
     }
     fclose(f);
+    if (ok && !has_libpython) {
+        log_error(host, instance, "%s lists no resources/%s: extract the FMU again", manifest, wanted);
+        ok = 0;
+    }
+    if (ok && runtime[0]) ok = runtime_is_as_built(resources, runtime, paths, count, host, instance);
+    for (size_t i = 0; i < count; ++i) free(paths[i]);
+    free(paths);
     if (ok) {
         pthread_mutex_lock(&verified_lock);
         int slot = verified_count < VERIFIED_MAX ? verified_count++ : VERIFIED_MAX - 1;
