@@ -6,7 +6,7 @@ from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.laws import law_coefficients
 from seacosim.orchestration.homing.metrics import standardised_costs
 
-from conftest import NOTES_FOURIER, PAPER_SWITCHING
+from paper_values import NOTES_FOURIER, PAPER_SWITCHING
 
 # paper 1, Table 3: J_ISE(std), J_E(std), J_Tot(std)
 TABLE3 = {0.05: (0.741, 0.908, 0.750), 0.50: (0.754, 0.860, 0.807), 0.95: (0.867, 0.824, 0.826)}
