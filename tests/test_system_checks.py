@@ -232,6 +232,41 @@ def test_an_interrupt_inside_compiled_code_is_an_interrupt(monkeypatch, capsys):
     assert "interrupted" in capsys.readouterr().err
 
 
+class WorkStarted(BaseException):
+    """Raised where a command's work would begin (not an Exception: main() lets it through)."""
+
+
+# where each command's work begins: an FMU's instantiation (every co-simulation), the homing runs,
+# the LUT search, the GA, the Tortuga fit
+WORK = ["seacosim.orchestration.master.Instance", "seacosim.orchestration.hil.Instance",
+        "seacosim.orchestration.homing.runs.simulate_one", "seacosim.orchestration.homing.batch.simulate_batch",
+        "seacosim.controllers.tortuga_steering.lut_search.generate", "seacosim.orchestration.homing.design.optimise",
+        "seacosim.orchestration.homing.design_all.design_all", "seacosim.orchestration.tortuga.identify.fit",
+        "seacosim.orchestration.tortuga.identify.residuals"]
+
+
+def _forbid_the_work(monkeypatch):
+    def started(*args, **kwargs):
+        raise WorkStarted
+
+    for target in WORK:
+        monkeypatch.setattr(target, started)
+
+
+@pytest.mark.parametrize("argv", [
+    ["run", "medusa_fourier", "--stop-time", "1"], ["simulate", "--law", "switching", "--tf", "1"],
+    ["simulate", "--law", "switching", "--tf", "1", "--engine", "batch"], ["lut", "--output", "{tmp}/lut.npz"],
+    ["optimise", "--lambda", "0.5", "--generations", "1", "--checkpoint", "{tmp}/c.npz"],
+    ["compare-mpc", "--lambdas", "0.05"], ["tortuga-identify", "--maxiter", "0", "--output", "{tmp}/set.json"],
+])
+def test_the_work_of_each_command_is_where_the_refusal_test_forbids_it(argv, fmu_dir, tmp_path, monkeypatch):
+    """The up-front test below is only as good as WORK: a valid command of each kind meets it."""
+    argv = [a.format(tmp=tmp_path) for a in argv]
+    _forbid_the_work(monkeypatch)
+    with pytest.raises(WorkStarted):
+        main([*argv, *(["--fmus", str(fmu_dir)] if argv[0] in ("run", "compare-mpc") else [])])
+
+
 @pytest.mark.parametrize("argv, message", [
     (["run", "medusa_fourier", "--stop-time", "1e-10"], "does not divide the run"),  # no step at all
     (["run", "medusa_fourier", "--stop-time", "1e20"], "more than 1e+09"),
@@ -249,12 +284,12 @@ def test_an_interrupt_inside_compiled_code_is_an_interrupt(monkeypatch, capsys):
     (["tortuga-identify", "--maxiter", "-1"], "--maxiter must be >= 0"),
     (["optimise", "--lambda", "0.5", "--tolerance", "inf"], "--tolerance must be finite"),
 ])
-def test_abuse_found_by_the_adversarial_pass_is_refused_up_front(argv, message, fmu_dir, tmp_path, capsys):
+def test_abuse_found_by_the_adversarial_pass_is_refused_up_front(argv, message, fmu_dir, tmp_path, capsys,
+                                                                 monkeypatch):
     os.mkfifo(tmp_path / "fifo")
     argv = [a.format(tmp=tmp_path) for a in argv]
-    started = time.monotonic()
+    _forbid_the_work(monkeypatch)  # refused, not computed first
     assert main([*argv, *(["--fmus", str(fmu_dir)] if argv[0] in ("run", "hil", "compare-mpc") else [])]) == 2
-    assert time.monotonic() - started < 30  # refused, not computed first
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0], err
     assert (tmp_path / "fifo").exists() and not (tmp_path / "fifo").is_file()  # never replaced
