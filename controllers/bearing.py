@@ -12,7 +12,7 @@ and the unit vector to the vehicle, with no atan2 call.
 
 import numpy as np
 
-from ..jit import jitable
+from seacosim.jit import jitable
 
 
 @jitable

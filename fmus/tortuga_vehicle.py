@@ -9,7 +9,7 @@ from typing import NamedTuple, get_type_hints
 
 import numpy as np
 
-from ..parameters import param
+from seacosim.parameters import param
 
 
 class TortugaParams(NamedTuple):

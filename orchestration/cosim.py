@@ -6,10 +6,10 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from .master import GAUSS_SEIDEL, run
-from .scenario import ScenarioRun, check_scenario, load_scenario
-from .shipped import resolve_system
-from .system import apply_overrides, open_system
+from seacosim.orchestration.master import GAUSS_SEIDEL, run
+from seacosim.orchestration.scenario import ScenarioRun, check_scenario, load_scenario
+from seacosim.orchestration.shipped import resolve_system
+from seacosim.orchestration.system import apply_overrides, open_system
 
 DEFAULT_FMUS = Path("build") / "fmus"  # where `seacosim build` writes, in the working directory
 

@@ -6,14 +6,14 @@ step i - 1."""
 import json
 from pathlib import Path
 
-from . import wire
-from .cosim import DEFAULT_FMUS, checked_scenario, logged_run
-from .master import JACOBI, Instance
-from .realtime import Pacer
-from .remote import RemoteInstance
-from .scenario import Link
-from .shipped import resolve_system
-from .system import SystemFileError, apply_overrides, open_system
+from seacosim.orchestration import wire
+from seacosim.orchestration.cosim import DEFAULT_FMUS, checked_scenario, logged_run
+from seacosim.orchestration.master import JACOBI, Instance
+from seacosim.orchestration.realtime import Pacer
+from seacosim.orchestration.remote import RemoteInstance
+from seacosim.orchestration.scenario import Link
+from seacosim.orchestration.shipped import resolve_system
+from seacosim.orchestration.system import SystemFileError, apply_overrides, open_system
 
 MIN_DEADLINE = 0.005  # s: an answer on loopback takes well under a millisecond
 

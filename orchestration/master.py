@@ -34,11 +34,11 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.logging import addLoggerProxy
 
-from . import workdirs
-from .fmi3_driver import Fmi3Driver
-from ..conventions import MAX_STEPS
-from ..interrupts import check as check_interrupts, deferred
-from .system import SystemFileError, value_type
+from seacosim.orchestration import workdirs
+from seacosim.orchestration.fmi3_driver import Fmi3Driver
+from seacosim.conventions import MAX_STEPS
+from seacosim.interrupts import check as check_interrupts, deferred
+from seacosim.orchestration.system import SystemFileError, value_type
 
 GAUSS_SEIDEL, JACOBI = "gauss-seidel", "jacobi"
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}

@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
-from . import wire
-from .master import RunError
-from .scenario import Link
+from seacosim.orchestration import wire
+from seacosim.orchestration.master import RunError
+from seacosim.orchestration.scenario import Link
 
 CONNECT_TIMEOUT = 5.0  # s for the endpoint's answer to INIT
 

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .system import SystemFileError, checked_value, value_type
+from seacosim.orchestration.system import SystemFileError, checked_value, value_type
 
 VERSION = 1
 ACTIONS = ("set", "override", "bias", "noise", "release")

@@ -15,10 +15,10 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from . import wire, workdirs
-from .master import Instance
-from .shipped import resolve_system
-from .system import Component, SystemFileError, open_system
+from seacosim.orchestration import wire, workdirs
+from seacosim.orchestration.master import Instance
+from seacosim.orchestration.shipped import resolve_system
+from seacosim.orchestration.system import Component, SystemFileError, open_system
 
 
 @contextmanager

@@ -25,8 +25,8 @@ from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
-from . import workdirs
-from ..fmu_folders import built_fmu
+from seacosim.orchestration import workdirs
+from seacosim.fmu_folders import built_fmu
 
 SSD_NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

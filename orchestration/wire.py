@@ -24,7 +24,7 @@ each INPUTS packet, after stepping, with the outputs at time + step.
 
 import struct
 
-from .system import value_type
+from seacosim.orchestration.system import value_type
 
 MAGIC = b"SCSM"
 VERSION = 1

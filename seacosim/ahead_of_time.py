@@ -21,7 +21,7 @@ import tempfile
 import warnings
 from pathlib import Path
 
-from . import fmu_runtime
+from seacosim import fmu_runtime
 
 FOLDER = "compiled"  # in the bundle, beside this module
 _V2 = ("cx16", "lahf_lm", "popcnt", "sse4_1", "sse4_2", "ssse3")

@@ -8,12 +8,12 @@ import re
 import sys
 from pathlib import Path
 
-from .controllers.fourier_homing.coefficients import TABLE_B8
-from . import interrupts
-from .outputs import PLOT_SUFFIXES, output_path
-from .conventions import FAILED_PORT, FAILED_STARBOARD, MAX_STEPS, MAX_SUBSTEPS
-from .fmus.medusa_plant.model import MedusaParams
-from .orchestration.homing.closed_loop import HomingSetup
+from seacosim.controllers.fourier_homing.coefficients import TABLE_B8
+from seacosim import interrupts
+from seacosim.outputs import PLOT_SUFFIXES, output_path
+from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, MAX_STEPS, MAX_SUBSTEPS
+from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.orchestration.homing.closed_loop import HomingSetup
 
 FAILED = {"starboard": FAILED_STARBOARD, "port": FAILED_PORT}
 DEFAULT_FMUS = "build/fmus"
@@ -47,9 +47,9 @@ def setup_from_args(args):
 
 
 def cmd_simulate(args):
-    from .orchestration.homing.batch import simulate_batch
-    from .orchestration.homing.laws import law_coefficients
-    from .orchestration.homing.runs import parse_initial_condition, simulate_one, summary
+    from seacosim.orchestration.homing.batch import simulate_batch
+    from seacosim.orchestration.homing.laws import law_coefficients
+    from seacosim.orchestration.homing.runs import parse_initial_condition, simulate_one, summary
 
     setup = setup_from_args(args)
     if args.lam is not None and not 0.0 <= args.lam <= 1.0:
@@ -86,7 +86,7 @@ def print_json(result):
 
 
 def cmd_demo(args):
-    from .orchestration.homing.demo import run_demo
+    from seacosim.orchestration.homing.demo import run_demo
 
     run_demo(args.output)
     return 0
@@ -95,13 +95,13 @@ def cmd_demo(args):
 def cmd_lut(args):
     import numpy as np
 
-    from .controllers.tortuga_steering import lut
-    from .fmus.tortuga_allocation.model import TortugaParams
+    from seacosim.controllers.tortuga_steering import lut
+    from seacosim.fmus.tortuga_allocation.model import TortugaParams
 
     if not 0 < args.step_deg <= 10:
         raise ValueError(f"--step-deg must lie in (0, 10], got {args.step_deg}")
     output_path(args.output, "--output", (".npz",))  # before the search, not after; numpy would add .npz
-    from .controllers.tortuga_steering.lut_search import generate  # compiles with numba
+    from seacosim.controllers.tortuga_steering.lut_search import generate  # compiles with numba
 
     table = generate(args.step_deg, TortugaParams())
     lut.save(args.output, table)
@@ -119,8 +119,8 @@ def cmd_lut(args):
 
 
 def cmd_tortuga_identify(args):
-    from .fmus.tortuga_allocation.model import TortugaParams
-    from .orchestration.tortuga import identify
+    from seacosim.fmus.tortuga_allocation.model import TortugaParams
+    from seacosim.orchestration.tortuga import identify
 
     readings = args.readings.split(",")
     unknown = sorted(set(readings) - set(identify.READINGS))
@@ -163,10 +163,10 @@ def cmd_optimise(args):
     if not 0.0 < args.lam < 1.0:
         raise ValueError(f"--lambda must lie in (0, 1), got {args.lam}")
     _check_ga_options(args)
-    from .controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
-    from .orchestration.executor import executor
-    from .orchestration.homing.design import optimise
-    from .orchestration.homing.design_all import checkpoint_path
+    from seacosim.controllers.fourier_homing.coefficients import load_table, theta_for_lambda, write_table
+    from seacosim.orchestration.executor import executor
+    from seacosim.orchestration.homing.design import optimise
+    from seacosim.orchestration.homing.design_all import checkpoint_path
 
     settings = _ga_settings(args, args.lam)
     seed = None
@@ -213,7 +213,7 @@ def _check_ga_options(args):
 
 
 def _ga_settings(args, lam):
-    from .orchestration.homing.design import GASettings
+    from seacosim.orchestration.homing.design import GASettings
 
     return GASettings(lam=lam, population=args.population, generations=args.generations, tolerance=args.tolerance,
                       n_ics=args.ics)
@@ -221,9 +221,9 @@ def _ga_settings(args, lam):
 
 def _optimise_all(args):
     """--lambdas: every lambda's GA as a task, one table, then the sweep of that table."""
-    from .orchestration.executor import executor, sweep
-    from .orchestration.homing.design_all import design_all, parse_lambdas
-    from .orchestration.homing.sweep import lambda_sweep, write_sweep
+    from seacosim.orchestration.executor import executor, sweep
+    from seacosim.orchestration.homing.design_all import design_all, parse_lambdas
+    from seacosim.orchestration.homing.sweep import lambda_sweep, write_sweep
 
     lambdas = parse_lambdas(args.lambdas)
     _check_ga_options(args)
@@ -246,8 +246,8 @@ def _optimise_all(args):
 
 
 def cmd_sweep(args):
-    from .orchestration.executor import executor, sweep
-    from .orchestration.homing.sweep import lambda_sweep, write_sweep
+    from seacosim.orchestration.executor import executor, sweep
+    from seacosim.orchestration.homing.sweep import lambda_sweep, write_sweep
 
     with executor(args.scheduler) as pool:
         rows = lambda_sweep(args.table, lambda fn, points: sweep(fn, points, pool))
@@ -263,10 +263,10 @@ def cmd_sweep(args):
 def cmd_compare_mpc(args):
     import csv
 
-    from .orchestration.homing.results import run_homing_system
+    from seacosim.orchestration.homing.results import run_homing_system
 
     rows = []
-    from .controllers.fourier_homing.coefficients import theta_for_lambda
+    from seacosim.controllers.fourier_homing.coefficients import theta_for_lambda
 
     try:
         lambdas = [float(v) for v in args.lambdas.split(",")]
@@ -296,7 +296,7 @@ def cmd_compare_mpc(args):
 
 
 def cmd_build(args):
-    from .fmu_build import run
+    from seacosim.fmu_build import run
 
     run(args, args.parser)
     return 0
@@ -305,11 +305,11 @@ def cmd_build(args):
 def cmd_validate(args):
     from fmpy.validation import validate_fmu
 
-    from .orchestration.master import resolution_order, step_count
-    from .orchestration.shipped import SYSTEMS, resolve_system
-    from .orchestration.system import SystemFileError, open_system
-    from .fmu_folders import fmi3_folder
-    from .orchestration.workdirs import check_archive
+    from seacosim.orchestration.master import resolution_order, step_count
+    from seacosim.orchestration.shipped import SYSTEMS, resolve_system
+    from seacosim.orchestration.system import SystemFileError, open_system
+    from seacosim.fmu_folders import fmi3_folder
+    from seacosim.orchestration.workdirs import check_archive
 
     fmus = [*sorted(Path(args.fmus).glob("*.fmu")), *sorted(fmi3_folder(args.fmus).glob("*.fmu"))]
     targets = args.paths or [*fmus, *SYSTEMS]
@@ -339,9 +339,9 @@ def cmd_validate(args):
 
 
 def cmd_run(args):
-    from .orchestration.cosim import run_system
-    from .orchestration.homing import results as homing_results
-    from .orchestration.tortuga import results as tortuga_results
+    from seacosim.orchestration.cosim import run_system
+    from seacosim.orchestration.homing import results as homing_results
+    from seacosim.orchestration.tortuga import results as tortuga_results
 
     if not 0.0 < args.R_f < math.inf:
         raise ValueError(f"--R-f must be > 0 and finite, got {args.R_f}")
@@ -362,7 +362,7 @@ def cmd_run(args):
 
 
 def cmd_hil(args):
-    from .orchestration.hil import run_hil
+    from seacosim.orchestration.hil import run_hil
 
     output_path(args.output, "--output")
     output_path(args.port_map, "--port-map")
@@ -385,7 +385,7 @@ def cmd_hil(args):
 
 
 def cmd_serve(args):
-    from .orchestration.serve import serve
+    from seacosim.orchestration.serve import serve
 
     output_path(args.port_map, "--port-map")
     serve(args.target, args.listen, args.fmus, args.port_map)
@@ -481,7 +481,7 @@ def build_parser():
     cmp_.set_defaults(func=cmd_compare_mpc)
 
     build = sub.add_parser("build", help="build the FMUs: FMI 2.0 into build/fmus/, FMI 3.0 into build/fmus3/")
-    from . import fmu_build  # its options are the build's own
+    from seacosim import fmu_build  # its options are the build's own
 
     fmu_build.add_arguments(build)
     build.set_defaults(func=cmd_build, parser=build)

@@ -8,7 +8,7 @@ from pythonfmu import Boolean, Fmi2Causality, Fmi2Variability, Integer, Real, St
 from pythonfmu import Fmi2Slave as _Pythonfmu
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
-from .fmi_slave import CheckedSlave
+from seacosim.fmi_slave import CheckedSlave
 
 
 class Fmi2Slave(CheckedSlave, _Pythonfmu):

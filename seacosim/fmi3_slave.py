@@ -10,7 +10,7 @@ from pythonfmu3 import Boolean, Fmi3Causality, Fmi3Initial, Fmi3Status, Fmi3Vari
 from pythonfmu3 import Fmi3Slave as _Pythonfmu3
 from pythonfmu3.fmi3slave import Fmi3StepResult
 
-from .fmi_slave import CallError, CheckedSlave
+from seacosim.fmi_slave import CallError, CheckedSlave
 
 _DECLARED = ("author", "license", "description", "default_experiment")  # class attributes pythonfmu3 sets to None
 

@@ -50,8 +50,8 @@ from typing import NamedTuple, Optional
 
 import numpy as np
 
-from . import fmu_runtime
-from .parameters import metadata
+from seacosim import fmu_runtime
+from seacosim.parameters import metadata
 
 INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
 

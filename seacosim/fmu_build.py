@@ -39,9 +39,9 @@ import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from . import ahead_of_time, runtime_bundle
-from .components import COMPONENTS
-from .fmu_folders import archive_member, built_fmu, fmi_version, output_folder
+from seacosim import ahead_of_time, runtime_bundle
+from seacosim.components import COMPONENTS
+from seacosim.fmu_folders import archive_member, built_fmu, fmi_version, output_folder
 
 DEFAULT_OUTPUT = Path("build") / "fmus"
 SYSTEMS_OUTPUT = Path("build") / "systems"
@@ -126,6 +126,20 @@ def bundle_files(name, fmi=2):
     return files
 
 
+def rebased(source, package):
+    """Python source with its imports of seacosim (`from seacosim.x import y`) made imports of
+    the bundle package `package`: the project's modules import absolutely, the bundle renames them."""
+    lines = source.decode().splitlines(keepends=True)
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.ImportFrom) and not node.level and node.module.partition(".")[0] == "seacosim":
+            line = lines[node.lineno - 1]
+            lines[node.lineno - 1] = line[:node.col_offset] + re.sub(r"^from\s+seacosim\b", f"from {package}",
+                                                                     line[node.col_offset:])
+        elif isinstance(node, ast.Import) and any(alias.name.partition(".")[0] == "seacosim" for alias in node.names):
+            raise ValueError(f"`import {node.names[0].name}` (line {node.lineno}): bundled modules import with `from`")
+    return "".join(lines).encode()
+
+
 def bundle_hash(name, files, fmi=2):
     """The build's name: a digest of what goes into the bundle (a compiled kernel by its
     description, which names its sources, not by its bytes)."""
@@ -144,7 +158,7 @@ def compiled_files(name, level=ahead_of_time.DEFAULT_LEVEL, cache=None):
     component = COMPONENTS[name]
     if not component.compiled:
         return {}
-    module = importlib.import_module(f"seacosim.{component.compiled}")
+    module = importlib.import_module(f"{component.package}.{component.compiled}")
     exports, what, slowdown, sources = module.ahead_of_time_exports()
     digest = hashlib.sha256(b"".join(Path(source).read_bytes() for source in sources)).hexdigest()
     built = ahead_of_time.compile_kernel(module.AHEAD_OF_TIME, exports, what, slowdown, digest, level, cache)
@@ -184,7 +198,7 @@ def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2, self_contained=False, level=ah
         for rel, data in files.items():
             target = tmp / package / rel
             target.parent.mkdir(parents=True, exist_ok=True)
-            target.write_bytes(data)
+            target.write_bytes(rebased(data, package) if rel.endswith(".py") else data)
         script = tmp / f"{name.lower()}_{digest}.py"
         script.write_text(SLAVE_SCRIPT.format(name=name, module=component.module, package=package, fmi=fmi,
                                               requires=component.requires))
@@ -228,8 +242,8 @@ def _finish(fmu, slave_class, digest, component, slave_module, fmi, runtime=None
     the runtime (self-contained), and write resources/loader.txt, requirements.txt, MANIFEST
     and (FMI 3.0) the terminals."""
     # here, not at the top: the CLI reads this module's options at every start, and these import numpy
-    from .model_description import complete_model_description
-    from .terminals import terminals_xml
+    from seacosim.model_description import complete_model_description
+    from seacosim.connectors import terminals_xml
 
     with zipfile.ZipFile(fmu) as archive:
         members = {info.filename: archive.read(info) for info in archive.infolist()}
@@ -309,7 +323,7 @@ def add_arguments(parser):
 
 def run(args, parser):
     """Build what `args` (add_arguments' options) ask for, printing each path."""
-    from .orchestration.shipped import SYSTEMS
+    from seacosim.orchestration.shipped import SYSTEMS
 
     unknown = sorted(set(args.names) - set(COMPONENTS))
     if unknown:

@@ -20,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from . import fmu_runtime
+from seacosim import fmu_runtime
 
 _MARKED = []
 _REGISTER = []  # numba's register_jitable once enabled

@@ -8,7 +8,7 @@ value reference; its types are Float64Type elements, its bounds attributes of th
 import math
 from xml.etree import ElementTree as ET
 
-from .fmi_slave import Port
+from seacosim.fmi_slave import Port
 
 # unit -> (quantity of its TypeDefinition, SI base-unit exponents, factor)
 UNITS = {
@@ -81,7 +81,7 @@ def _typed(port, element):
 def complete_model_description(root, ports, digest, fmi=2):
     """Add what pythonfmu (fmi 2) or pythonfmu3 (fmi 3) leaves out (see the module docstring)
     to a parsed modelDescription."""
-    from . import __version__
+    from seacosim import __version__
 
     root.set("version", f"{__version__}+{digest}")
     cosimulation = root.find("CoSimulation")

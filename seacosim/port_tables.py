@@ -6,7 +6,7 @@ import importlib
 import re
 from pathlib import Path
 
-from .components import COMPONENTS
+from seacosim.components import COMPONENTS
 
 HEADER = "| port | kind | unit | start | range | description |\n|---|---|---|---|---|---|\n"
 _TABLE = re.compile(re.escape(HEADER) + r"(?:\|.*\|\n)*")
@@ -34,7 +34,7 @@ def slave_class(name):
 
 
 def readme(name):
-    return Path(importlib.import_module(f"seacosim.{COMPONENTS[name].module}").__file__).with_name("README.md")
+    return Path(importlib.import_module(COMPONENTS[name].package).__file__).with_name("README.md")
 
 
 def rewrite(name):

@@ -1,87 +1,97 @@
 """Reference results of the FMUs, in the manner of the Modelica Reference-FMUs: one small CSV
 per component folder (<Name>_ref.csv), computed from the component's model.py, which the FMU
-must reproduce (tests/test_reference_results.py).
+must reproduce (tests/test_reference_results.py). A component has one when its folder's
+`reference.py` declares `REFERENCE`, a `Sweep` or a `Run`: what to set and read, and the model
+function that gives the expected rows; `reproduce` drives any FMU through it.
 
 `python -m seacosim.reference_results` rewrites the CSVs (a developer's tool: they are tracked files).
 """
 
 import csv
 import importlib
-import math
+import importlib.util
 from pathlib import Path
+from typing import Callable, NamedTuple
 
-import numpy as np
-
-from .controllers.fourier_homing.coefficients import theta_for_lambda
-from .controllers.fourier_homing.model import fourier_law
-from .controllers.switching_homing.model import SwitchingParams, switching_law
-from .conventions import FAILED_STARBOARD
-from .fmus.medusa_plant.model import MedusaParams, PlantConditions, step
-from .fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
-
-def _folder(package):
-    return Path(importlib.import_module(f".{package}", __package__).__file__).parent
+from seacosim.components import COMPONENTS
 
 
-FOLDERS = {
-    "MedusaPlant": _folder("fmus.medusa_plant"),
-    "ThrusterPower": _folder("fmus.thruster_power"),
-    "FourierHoming": _folder("controllers.fourier_homing"),
-    "SwitchingHoming": _folder("controllers.switching_homing"),
-}
-# the scenarios: parameters of the FMU, and the swept or stepped inputs
-PLANT = {"parameters": {"x0": 0.0, "y0": 0.0, "psi0": 0.0, "failed_thruster": 1, "fault_time": 50.0},
-         "commands": (40.0, 40.0), "dT": 0.1, "steps": 1000, "every": 10}
-POWER = {"a": np.arange(-60.0, 60.1, 5.0), "u": 0.3, "r": 0.1}
-BEARING = {"alpha_deg": np.arange(-180.0, 180.1, 5.0), "distance": 50.0, "lambdas": (0.05, 0.50, 0.95)}
+class Sweep(NamedTuple):
+    """Outputs read at each point of an input sweep, with no step, from one instance per
+    parameter set: the CSV holds the label column, then `outputs` of each instance in turn."""
+
+    label: str  # the CSV's first column: the swept value
+    points: tuple
+    inputs: Callable  # point -> {input name: value}
+    outputs: tuple  # the outputs read from each instance
+    columns: tuple  # the CSV's other columns, len(instances) * len(outputs)
+    model: Callable  # point -> the row after the label, from model.py
+    instances: tuple = ({},)  # the parameters of each instance
 
 
-def plant_reference():
-    p = MedusaParams()
-    state = (0.0,) * 6
-    rows = [[0.0, *state]]
-    for i in range(PLANT["steps"]):
-        state = step(state, *PLANT["commands"], i * PLANT["dT"], PLANT["dT"],
-                     PlantConditions(1, FAILED_STARBOARD, PLANT["parameters"]["fault_time"]), p)
-        if (i + 1) % PLANT["every"] == 0:
-            rows.append([round((i + 1) * PLANT["dT"], 9), *map(float, state)])
-    return ["time", "x", "y", "psi", "u", "v", "r"], rows
+class Run(NamedTuple):
+    """Constant inputs, `steps` steps of dT, the outputs every `every` steps (and at the start)."""
+
+    parameters: dict
+    inputs: dict
+    dT: float
+    steps: int
+    every: int
+    outputs: tuple
+    model: Callable  # () -> rows [time, *outputs] from model.py
 
 
-def power_reference():
-    p = PowerParams()
-    angles = blade_angle_terms(p)
-    u, r = POWER["u"], POWER["r"]
-    rows = [[float(a), float(p.P_p + thruster_power(a, u, r, p.l_y, p, angles)),
-             float(motor_current(a, u, r, p.l_y, p, angles)), float(propeller_speed(a, p.n_max)[0])] for a in POWER["a"]]
-    return ["a", "P", "I", "n"], rows
+def declared(name):
+    """Component `name`'s REFERENCE, or None if its folder has no reference.py."""
+    module = f"{COMPONENTS[name].package}.reference"
+    return importlib.import_module(module).REFERENCE if importlib.util.find_spec(module) else None
 
 
-def law_reference(name):
-    columns, rows = ["alpha_deg"], []
-    if name == "FourierHoming":
-        laws = [(f"a_port_lambda_{lam:.2f}", fourier_law, theta_for_lambda(lam)) for lam in BEARING["lambdas"]]
-    else:
-        laws = [("a_port", switching_law, np.array(SwitchingParams()))]
-    columns += [label for label, _, _ in laws]
-    for alpha in BEARING["alpha_deg"]:
-        # the vehicle on the x axis, 50 m from the origin: alpha = psi (eq. 24 corrected)
-        x, y, psi = BEARING["distance"], 0.0, math.radians(alpha)
-        rows.append([float(alpha)] + [float(law(x, y, psi, c, 0.0, 0.0, -60.0, 60.0, 1)[0]) for _, law, c in laws])
-    return columns, rows
+def names():
+    """The components with a reference result."""
+    return [name for name in COMPONENTS if declared(name) is not None]
 
 
 def reference(name):
     """(columns, rows) of component `name`'s reference result, computed from its model."""
-    if name == "MedusaPlant":
-        return plant_reference()
-    if name == "ThrusterPower":
-        return power_reference()
-    return law_reference(name)
+    ref = declared(name)
+    if isinstance(ref, Run):
+        return ["time", *ref.outputs], ref.model()
+    return [ref.label, *ref.columns], [[float(point), *map(float, ref.model(point))] for point in ref.points]
+
+
+def reproduce(name, instance):
+    """The rows of component `name`'s reference result as an FMU gives them; `instance(label,
+    parameters)` returns an initialised instance (`orchestration.master.Instance`) of the FMU."""
+    ref = declared(name)
+    if isinstance(ref, Run):
+        fmu = instance(f"reference_{name}", ref.parameters)
+        fmu.set(list(ref.inputs), list(ref.inputs.values()))
+        read = lambda: [fmu.get_outputs()[output] for output in ref.outputs]  # noqa: E731
+        rows = [[0.0, *read()]]
+        for i in range(ref.steps):
+            fmu.fmu.doStep(i * ref.dT, ref.dT)
+            if (i + 1) % ref.every == 0:
+                rows.append([(i + 1) * ref.dT, *read()])
+        fmu.free()
+        return rows
+    fmus = [instance(f"reference_{name}_{k}", parameters) for k, parameters in enumerate(ref.instances)]
+    rows = []
+    for point in ref.points:
+        row = [point]
+        for fmu in fmus:
+            inputs = ref.inputs(point)
+            fmu.set(list(inputs), list(inputs.values()))
+            outputs = fmu.get_outputs()
+            row += [outputs[output] for output in ref.outputs]
+        rows.append(row)
+    for fmu in fmus:
+        fmu.free()
+    return rows
 
 
 def path(name):
-    return FOLDERS[name] / f"{name}_ref.csv"
+    return Path(importlib.import_module(COMPONENTS[name].package).__file__).parent / f"{name}_ref.csv"
 
 
 def read(name):
@@ -91,7 +101,7 @@ def read(name):
 
 
 def write_all():
-    for name in FOLDERS:
+    for name in names():
         columns, rows = reference(name)
         with open(path(name), "w", newline="") as f:
             writer = csv.writer(f, quoting=csv.QUOTE_NONNUMERIC)

@@ -31,7 +31,7 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-from .fmu_runtime import DESCRIPTION, RUNTIME
+from seacosim.fmu_runtime import DESCRIPTION, RUNTIME
 
 VERSION_DIR = f"lib/python{sys.version_info.major}.{sys.version_info.minor}"
 SITE_DIR = f"{VERSION_DIR}/site-packages"

@@ -97,7 +97,7 @@ def test_connected_terminals_match_member_by_member(plant, controller, name, fmu
     assert "output" in members.values() and ("input" in members.values() or plant == "TortugaSteering")
 
 
-@pytest.mark.parametrize("name", sorted(reference.FOLDERS))
+@pytest.mark.parametrize("name", reference.names())
 def test_fmi3_fmu_reproduces_the_reference_csv_like_its_fmi2_twin(name, fmus, fmus3):
     _, rows = reference.read(name)
     two, three = fmu_rows(name, fmus), fmu_rows(name, fmus3)

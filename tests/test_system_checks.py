@@ -5,7 +5,6 @@ SIGTERM, never a NaN printed as a number."""
 
 import csv
 import json
-import math
 import os
 import signal
 import subprocess

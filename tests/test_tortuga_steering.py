@@ -5,7 +5,8 @@ import pytest
 
 from seacosim.controllers.tortuga_steering import lut, lut_search
 from seacosim.controllers.tortuga_steering.online import TOLERANCES, evaluate, solve, within_tolerances
-from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible, wrap
+from seacosim.conventions import wrap
+from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible
 
 TABLE_1_BETA_0 = {0.2: 38.6, 0.4: 31.1, 0.6: 21.2, 0.8: 9.9, 1.0: 0.0}
 

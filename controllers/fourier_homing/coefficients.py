@@ -4,7 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import N_COEFFICIENTS
+from seacosim.controllers.fourier_homing.model import N_COEFFICIENTS
 
 TABLE_B8 = Path(__file__).with_name("table_b8.csv")
 COLUMNS = ("lambda", "b0", "b1", "c1", "b2", "c2", "b3", "c3", "b4", "c4", "b5", "c5")

@@ -2,11 +2,11 @@
 
 import numpy as np
 
-from .coefficients import COLUMNS, TABLE_B8, theta_for_lambda
-from .model import fourier_law
-from ..homing_ports import HOMING_PORTS
-from ...fmi_slave import CheckedSlave, PARAMETER, Port
-from ...terminals import MEDUSA_HOMING
+from seacosim.controllers.fourier_homing.coefficients import COLUMNS, TABLE_B8, theta_for_lambda
+from seacosim.controllers.fourier_homing.model import fourier_law
+from seacosim.connectors import MEDUSA_HOMING
+from seacosim.controllers.homing_ports import homing_ports
+from seacosim.fmi_slave import CheckedSlave, PARAMETER, Port
 
 _ROW = dict(zip(COLUMNS[1:], theta_for_lambda(0.05)))
 COEFFICIENT_PORTS = tuple(
@@ -18,7 +18,7 @@ COEFFICIENT_PORTS = tuple(
 class FourierHoming(CheckedSlave):
     description = "Fault-tolerant energy-aware Fourier-series homing law for MEDUSA (Cerrada et al. 2024, eqs. 23-26)"
     terminals = (MEDUSA_HOMING,)
-    ports = HOMING_PORTS + (
+    ports = homing_ports() + (
         Port("lambda", PARAMETER, "1", "weighting factor lambda: picks the Table B.8 row (coefficients = 0)", 0.05,
              min=0.0, max=1.0),
         Port("coefficients", PARAMETER, "", "0: the row for lambda of the coefficient table, 1: the parameters b0 .. c5",

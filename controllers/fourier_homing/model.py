@@ -8,9 +8,9 @@ recurrence, so a step needs no trigonometric call of its own.
 """
 
 
-from ..bearing import bearing_cos_sin
-from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
-from ...jit import jitable
+from seacosim.controllers.bearing import bearing_cos_sin
+from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, saturate
+from seacosim.jit import jitable
 
 N_HARMONICS = 5
 N_COEFFICIENTS = 1 + 2 * N_HARMONICS

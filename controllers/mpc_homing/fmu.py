@@ -2,25 +2,20 @@
 
 import math
 
-from ..homing_ports import HOMING_PORTS
-from .model import MpcSettings, plan, shifted
-from ...fmus.medusa_plant.model import MedusaParams
-from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port
-from ...terminals import MEDUSA_STATE_FEEDBACK
+from seacosim.connectors import MEDUSA_STATE_FEEDBACK, POSITION, VELOCITY, names
+from seacosim.controllers.homing_ports import homing_ports
+from seacosim.controllers.mpc_homing.model import MpcSettings, plan, shifted
+from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.fmi_slave import CheckedSlave, PARAMETER, Port
 
 _S = MpcSettings()
-_STATE = ("x", "y", "psi", "u", "v", "r")
+_STATE = names(POSITION + VELOCITY)
 
 
 class MpcHoming(CheckedSlave):
     description = "MPC homing baseline for MEDUSA (Cerrada et al. 2024, section 4.3): 60 s window, 1 s samples, 10 s applied"
     terminals = (MEDUSA_STATE_FEEDBACK,)
-    ports = tuple(
-        port._replace(depends_on=_STATE) if port.depends_on else port for port in HOMING_PORTS
-    ) + (
-        Port("u", INPUT, "m/s", "surge speed"),
-        Port("v", INPUT, "m/s", "sway speed"),
-        Port("r", INPUT, "rad/s", "yaw rate"),
+    ports = homing_ports(POSITION + VELOCITY) + (
         Port("lambda", PARAMETER, "1", "weighting factor of (1 - lambda) ISE + lambda E over the window", _S.lam,
              min=0.0, max=1.0),
         # a plan's cost grows with the window (60 s: 0.7 s, 600 s: 32 s): five times the paper's is the bound

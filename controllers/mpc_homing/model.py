@@ -15,11 +15,11 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import minimize
 
-from ... import ahead_of_time
-from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
-from ...fmus.medusa_plant.model import MedusaParams, PlantConditions, step
-from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
-from ...jit import cached_kernel_module, jitable, numba_enabled, source_files
+from seacosim import ahead_of_time
+from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, saturate
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
+from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
+from seacosim.jit import cached_kernel_module, jitable, numba_enabled, source_files
 
 
 class MpcSettings(NamedTuple):

@@ -10,10 +10,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..bearing import bearing_cos_sin
-from ...conventions import FAILED_PORT, FAILED_STARBOARD, saturate
-from ...jit import jitable
-from ...parameters import param
+from seacosim.controllers.bearing import bearing_cos_sin
+from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, saturate
+from seacosim.jit import jitable
+from seacosim.parameters import param
 
 
 class SwitchingParams(NamedTuple):

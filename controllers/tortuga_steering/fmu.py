@@ -3,11 +3,12 @@ resource) refined online by COBYLA, with a hysteresis so that alpha does not cha
 
 import numpy as np
 
-from .lut import SHIPPED, load, lookup
-from .online import solve, within_tolerances
-from ...fmus.tortuga_allocation.model import TortugaParams, wrap
-from ...fmi_slave import CheckedSlave, INPUT, OUTPUT, PARAMETER, Port
-from ...terminals import TORTUGA_STEERING
+from seacosim.controllers.tortuga_steering.lut import SHIPPED, load, lookup
+from seacosim.controllers.tortuga_steering.online import solve, within_tolerances
+from seacosim.conventions import wrap
+from seacosim.fmus.tortuga_vehicle import TortugaParams
+from seacosim.connectors import STEERING, TORTUGA_STEERING, outputs
+from seacosim.fmi_slave import CheckedSlave, INPUT, PARAMETER, Port
 
 
 class TortugaSteering(CheckedSlave):
@@ -16,8 +17,7 @@ class TortugaSteering(CheckedSlave):
     ports = (
         Port("beta_d", INPUT, "rad", "desired direction of motion in the body frame"),
         Port("rho_min", INPUT, "1", "minimal manoeuvrability ratio (eq. 10)", 1.0, min=1e-6, max=1.5),
-        *(Port(f"alpha_{i}", OUTPUT, "rad", f"steering angle of thruster T{i}", depends_on=("beta_d", "rho_min"))
-          for i in range(1, 5)),
+        *outputs(STEERING, depends_on=("beta_d", "rho_min")),
         Port("refine", PARAMETER, "", "1: refine the LUT start with COBYLA, 0: LUT only", 1, min=0, max=1, integer=True),
         Port("hysteresis", PARAMETER, "rad", "beta_d change that triggers a new configuration", np.deg2rad(2.0),
              min=0.0),

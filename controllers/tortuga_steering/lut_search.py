@@ -10,7 +10,7 @@ table entries, parallel over alpha_1. The winners are re-checked with the model 
 
 import numpy as np
 
-from ...fmus.tortuga_allocation.model import (
+from seacosim.fmus.tortuga_allocation.model import (
     N_THRUSTERS,
     TortugaParams,
     feasible,
@@ -21,8 +21,8 @@ from ...fmus.tortuga_allocation.model import (
     positions,
     tandem_angles,
 )
-from ...jit import numba_enabled
-from .lut import BETAS_DEG, RHO_MINS
+from seacosim.jit import numba_enabled
+from seacosim.controllers.tortuga_steering.lut import BETAS_DEG, RHO_MINS
 
 numba = numba_enabled()
 FINE_STEP_DEG = 1.0  # the paper's grid, where a coarser one finds no feasible configuration
@@ -175,7 +175,7 @@ def fill_cell(alpha, v_g, betas_deg, k, r, rho_min, p):
     COBYLA (`online.solve`) started from each found configuration of the same rho_min at the
     other beta_d, rotated by the difference of beta_d, nearest first; the best feasible answer.
     (None, how) if none is feasible."""
-    from .online import solve
+    from seacosim.controllers.tortuga_steering.online import solve
 
     beta = np.deg2rad(betas_deg[k])
     best = None

@@ -21,7 +21,7 @@ from typing import NamedTuple
 import nlopt
 import numpy as np
 
-from ...fmus.tortuga_allocation.model import (
+from seacosim.fmus.tortuga_allocation.model import (
     TortugaParams,
     attenuations,
     attenuations_of,
@@ -36,8 +36,8 @@ from ...fmus.tortuga_allocation.model import (
     velocity_gains,
     wrap,
 )
-from ... import nlopt_c
-from ...jit import cached_kernel_module, jitable, numba_enabled, source_files
+from seacosim import nlopt_c
+from seacosim.jit import cached_kernel_module, jitable, numba_enabled, source_files
 
 ALGORITHMS = {"cobyla": nlopt.LN_COBYLA, "slsqp": nlopt.LD_SLSQP, "isres": nlopt.GN_ISRES}
 SEARCH_HALF_WIDTH = np.deg2rad(60.0)  # as the LUT: alpha_i within beta_d +- 60 deg

@@ -1,22 +1,18 @@
 """TortugaVelocity FMU: speed and heading demand to tau (model.py), with a step of beta_d."""
 
-from .model import VelocityGains, control
-from ...fmus.tortuga_allocation.model import wrap
-from ...fmi_slave import CheckedSlave, INPUT, OUTPUT, PARAMETER, Port, parameter_ports
+from seacosim.controllers.tortuga_velocity.model import VelocityGains, control
+from seacosim.conventions import wrap
+from seacosim.connectors import DEMANDED_FORCE, POSITION, VELOCITY, inputs, names, outputs
+from seacosim.fmi_slave import CheckedSlave, OUTPUT, PARAMETER, Port, parameter_ports
 
-_FEEDTHROUGH = ("psi", "u", "v", "r")
+_STATE = POSITION[2:] + VELOCITY  # the heading and the velocities
 
 
 class TortugaVelocity(CheckedSlave):
     description = "Tortuga velocity and heading controller: a speed along beta_d and a heading to tau"
     ports = (
-        Port("psi", INPUT, "rad", "vehicle heading"),
-        Port("u", INPUT, "m/s", "surge speed"),
-        Port("v", INPUT, "m/s", "sway speed"),
-        Port("r", INPUT, "rad/s", "yaw rate"),
-        Port("tau_x", OUTPUT, "N", "demanded surge force", depends_on=_FEEDTHROUGH),
-        Port("tau_y", OUTPUT, "N", "demanded sway force", depends_on=_FEEDTHROUGH),
-        Port("tau_n", OUTPUT, "N.m", "demanded yaw moment", depends_on=_FEEDTHROUGH),
+        *inputs(_STATE),
+        *outputs(DEMANDED_FORCE, depends_on=names(_STATE)),
         Port("beta_d_out", OUTPUT, "rad", "the direction of motion demanded now in the body frame, beta_d - psi "
              "(for the steering)", depends_on=("psi",)),
         Port("speed_d", PARAMETER, "m/s", "demanded speed (above the attainable one: full thrust)", 3.0, min=0.0),

@@ -9,10 +9,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...fmus.tortuga_allocation.model import wrap
-from ...fmus.tortuga_vehicle import VEHICLE, same_as
-from ...jit import jitable
-from ...parameters import param
+from seacosim.conventions import wrap
+from seacosim.fmus.tortuga_vehicle import VEHICLE, same_as
+from seacosim.jit import jitable
+from seacosim.parameters import param
 
 
 class VelocityGains(NamedTuple):

@@ -1,20 +1,18 @@
 """MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI co-simulation ports (FMI 2.0 and 3.0)."""
 
-from ...conventions import FAILED_NONE, FAILED_PORT, MAX_SUBSTEPS, saturate
-from .model import MedusaParams, PlantConditions, step
-from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
-from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port, parameter_ports
-from ...terminals import MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK
+from seacosim.conventions import FAILED_NONE, FAILED_PORT, MAX_SUBSTEPS, saturate
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
+from seacosim.connectors import (CURRENT, MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK, POSITION, THRUSTER_COMMANDS, VELOCITY,
+                                 inputs, outputs)
+from seacosim.fmi_slave import CheckedSlave, PARAMETER, Port, parameter_ports
 
 
 class MedusaPlant(CheckedSlave):
     description = "MEDUSA class AUV, 3-DOF surface dynamics with two stern thrusters (Cerrada et al. 2024, eqs. 1-13)"
     terminals = (MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK)
     ports = (
-        Port("a_port", INPUT, "%", "portside thruster command, percent of n_max"),
-        Port("a_starboard", INPUT, "%", "starboard thruster command, percent of n_max"),
-        *CURRENT_INPUTS,
-        *POSE_OUTPUTS,
+        *inputs(THRUSTER_COMMANDS + CURRENT),
+        *outputs(POSITION + VELOCITY),
         Port("x0", PARAMETER, "m", "initial x", 70.26),
         Port("y0", PARAMETER, "m", "initial y", 70.26),
         Port("psi0", PARAMETER, "rad", "initial heading", 5.14),

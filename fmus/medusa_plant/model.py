@@ -13,9 +13,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD, saturate
-from ...jit import jitable
-from ...parameters import param
+from seacosim.conventions import A_LIMIT, A_MAX, A_MIN, FAILED_NONE, FAILED_PORT, FAILED_STARBOARD, saturate
+from seacosim.jit import jitable
+from seacosim.parameters import param
 
 
 
@@ -43,8 +43,8 @@ class MedusaParams(NamedTuple):
     m_u: param("kg", "surge mass including added mass", min=1e-9) = 37.0
     m_v: param("kg", "sway mass including added mass", min=1e-9) = 47.0
     m_r: param("kg.m2", "yaw inertia including added inertia", min=1e-9) = 4.64
-    a_min: param("%", "lower command bound (eq. 17)", min=-100.0, max=100.0) = -60.0
-    a_max: param("%", "upper command bound (eq. 17)", min=-100.0, max=100.0) = 60.0
+    a_min: A_MIN = -A_LIMIT
+    a_max: A_MAX = A_LIMIT
 
 
 @jitable

@@ -1,16 +1,15 @@
 """ThrusterPower FMU: the L-model power of one stern thruster (model.py) and its energy."""
 
-from .model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
-from ...fmi_slave import CheckedSlave, INPUT, OUTPUT, Port, parameter_ports
-
+from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
+from seacosim.connectors import VELOCITY, inputs
+from seacosim.fmi_slave import CheckedSlave, INPUT, OUTPUT, Port, parameter_ports
 
 
 class ThrusterPower(CheckedSlave):
     description = "Electrical power of a MEDUSA stern thruster, Häusler's L-model (Cerrada et al. 2024, eqs. 27-34)"
     ports = (
         Port("a", INPUT, "%", "thruster command, percent of n_max"),
-        Port("u", INPUT, "m/s", "surge speed of the vehicle"),
-        Port("r", INPUT, "rad/s", "yaw rate of the vehicle"),
+        *inputs(VELOCITY[::2]),  # u and r
         Port("P", OUTPUT, "W", "electrical power: thruster (eq. 27, corrected) plus hotel power P_p",
              depends_on=("a", "u", "r")),
         Port("E", OUTPUT, "J", "energy since the start, sum of P dT (eq. 21)"),

@@ -17,8 +17,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...jit import jitable
-from ...parameters import param
+from seacosim.jit import jitable
+from seacosim.parameters import param
 
 
 class PowerParams(NamedTuple):

@@ -26,8 +26,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...jit import jitable
-from ..tortuga_vehicle import TortugaParams  # noqa: F401  (the data set these functions take; imported from here)
+from seacosim.conventions import wrap
+from seacosim.jit import jitable
+from seacosim.fmus.tortuga_vehicle import TortugaParams  # noqa: F401  (the data set these functions take; imported from here)
 
 
 N_THRUSTERS = 4
@@ -37,12 +38,6 @@ N_THRUSTERS = 4
 def positions(p):
     """Thruster coordinates (x_i, y_i) in the body frame; T1 and T3, T2 and T4 are diagonal pairs."""
     return np.array([p.a, p.a, -p.a, -p.a]), np.array([p.b, -p.b, -p.b, p.b])
-
-
-@jitable
-def wrap(angle):
-    """Angle to (-pi, pi]."""
-    return angle - 2.0 * np.pi * np.floor((angle + np.pi) / (2.0 * np.pi))
 
 
 @jitable

@@ -1,20 +1,17 @@
 """TortugaPlant FMU: the horizontal 3-DOF Tortuga model of model.py behind FMI ports."""
 
-from .model import TortugaPlantParams, step
-from ..plant_ports import CURRENT_INPUTS, POSE_OUTPUTS
-from ...conventions import MAX_SUBSTEPS
-from ...fmi_slave import CheckedSlave, INPUT, PARAMETER, Port, parameter_ports
+from seacosim.fmus.tortuga_plant.model import TortugaPlantParams, step
+from seacosim.conventions import MAX_SUBSTEPS
+from seacosim.connectors import BODY_FORCE, CURRENT, POSITION, VELOCITY, inputs, outputs
+from seacosim.fmi_slave import CheckedSlave, PARAMETER, Port, parameter_ports
 
 
 
 class TortugaPlant(CheckedSlave):
     description = "Tortuga ROV, horizontal 3-DOF dynamics M nu_dot + D(nu) nu = tau (assumed parameters)"
     ports = (
-        Port("F_x", INPUT, "N", "surge force in the body frame"),
-        Port("F_y", INPUT, "N", "sway force in the body frame"),
-        Port("N_z", INPUT, "N.m", "yaw moment"),
-        *CURRENT_INPUTS,
-        *POSE_OUTPUTS,
+        *inputs(BODY_FORCE + CURRENT),
+        *outputs(POSITION + VELOCITY),
         Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1,
              max=MAX_SUBSTEPS, integer=True),
     ) + parameter_ports(TortugaPlantParams)

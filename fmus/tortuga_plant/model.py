@@ -10,9 +10,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...jit import jitable
-from ...parameters import param
-from ..tortuga_vehicle import VEHICLE, same_as
+from seacosim.jit import jitable
+from seacosim.parameters import param
+from seacosim.fmus.tortuga_vehicle import VEHICLE, same_as
 
 
 class TortugaPlantParams(NamedTuple):

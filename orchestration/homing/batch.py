@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from ...conventions import saturate
-from ...fmus.medusa_plant.model import MedusaParams, step
-from ...fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
-from ...jit import cached_kernel_module, numba_enabled, source_files
-from .closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
-from .laws import LAWS, homing_law
+from seacosim.conventions import saturate
+from seacosim.fmus.medusa_plant.model import MedusaParams, step
+from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
+from seacosim.jit import cached_kernel_module, numba_enabled, source_files
+from seacosim.orchestration.homing.closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
+from seacosim.orchestration.homing.laws import LAWS, homing_law
 
 numba = numba_enabled()
 

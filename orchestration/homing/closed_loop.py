@@ -17,9 +17,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD
-from ...fmus.medusa_plant.model import applied_commands, step, thruster_alive
-from ...fmus.thruster_power.model import blade_angle_terms, vehicle_power
+from seacosim.conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD
+from seacosim.fmus.medusa_plant.model import applied_commands, step, thruster_alive
+from seacosim.fmus.thruster_power.model import blade_angle_terms, vehicle_power
 
 # columns of a recorded trajectory
 TRAJECTORY_COLUMNS = ("time", "x", "y", "psi", "u", "v", "r", "a_port", "a_starboard", "P", "E")

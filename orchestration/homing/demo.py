@@ -7,16 +7,16 @@ from pathlib import Path
 
 import numpy as np
 
-from ...components import COMPONENTS
-from ...fmu_build import build_fmu
-from ..cosim import DEFAULT_FMUS
-from .batch import simulate_batch
-from .closed_loop import TRAJECTORY_COLUMNS, HomingSetup
-from .laws import law_coefficients
-from .runs import CHI0_WORST, simulate_one, summary
-from .metrics import standardised_costs
-from .plots import plot_homing
-from .results import run_homing_system
+from seacosim.components import COMPONENTS
+from seacosim.fmu_build import build_fmu
+from seacosim.orchestration.cosim import DEFAULT_FMUS
+from seacosim.orchestration.homing.batch import simulate_batch
+from seacosim.orchestration.homing.closed_loop import TRAJECTORY_COLUMNS, HomingSetup
+from seacosim.orchestration.homing.laws import law_coefficients
+from seacosim.orchestration.homing.runs import CHI0_WORST, simulate_one, summary
+from seacosim.orchestration.homing.metrics import standardised_costs
+from seacosim.orchestration.homing.plots import plot_homing
+from seacosim.orchestration.homing.results import run_homing_system
 
 RUNS = (("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95))
 

@@ -25,10 +25,10 @@ from typing import NamedTuple
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from ...controllers.fourier_homing.model import N_COEFFICIENTS
-from .batch import simulate_batch
-from .closed_loop import HomingSetup
-from .metrics import total_cost
+from seacosim.controllers.fourier_homing.model import N_COEFFICIENTS
+from seacosim.orchestration.homing.batch import simulate_batch
+from seacosim.orchestration.homing.closed_loop import HomingSetup
+from seacosim.orchestration.homing.metrics import total_cost
 
 # search box of theta = [b0, b1, c1, ..., b5, c5]: Table B.8's rows lie well inside it
 LOWER = np.array([0.0] + [-60.0] * (N_COEFFICIENTS - 1))

@@ -12,9 +12,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ...controllers.fourier_homing.coefficients import theta_for_lambda, write_table
-from ..executor import sweep
-from .design import optimise
+from seacosim.controllers.fourier_homing.coefficients import theta_for_lambda, write_table
+from seacosim.orchestration.executor import sweep
+from seacosim.orchestration.homing.design import optimise
 
 
 def parse_lambdas(text):

@@ -6,9 +6,9 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
-from ...controllers.fourier_homing.coefficients import TABLE_B8, theta_for_lambda
-from ...controllers.fourier_homing.model import N_COEFFICIENTS, fourier_law
-from ...controllers.switching_homing.model import SwitchingParams, switching_law
+from seacosim.controllers.fourier_homing.coefficients import TABLE_B8, theta_for_lambda
+from seacosim.controllers.fourier_homing.model import N_COEFFICIENTS, fourier_law
+from seacosim.controllers.switching_homing.model import SwitchingParams, switching_law
 
 
 class HomingLaw(NamedTuple):

@@ -4,9 +4,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cosim import run_system
-from ..system import SystemFileError
-from .metrics import reach_times
+from seacosim.orchestration.cosim import run_system
+from seacosim.orchestration.system import SystemFileError
+from seacosim.orchestration.homing.metrics import reach_times
 
 
 def run_homing_system(system_path, sets=(), plot=None, R_f=5.0, **run_options):
@@ -68,7 +68,7 @@ def _recovery_point(system):
 
 def plot_run(columns, rows, system, path, R_f=5.0):
     """Trajectory, thruster command and distance to the recovery point of a homing run."""
-    from .plots import plot_homing
+    from seacosim.orchestration.homing.plots import plot_homing
 
     names = {c.model.modelName: c.name for c in system.components.values()}
     plant = names["MedusaPlant"]

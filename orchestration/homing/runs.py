@@ -3,17 +3,17 @@ condition, and what comes out (costs, times to reach, the trajectory)."""
 
 import numpy as np
 
-from ...fmus.medusa_plant.model import MedusaParams
-from ...fmus.thruster_power.model import PowerParams
-from .closed_loop import (
+from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.fmus.thruster_power.model import PowerParams
+from seacosim.orchestration.homing.closed_loop import (
     TRAJECTORY_COLUMNS,
     HomingSetup,
     make_simulator,
     validate_initial_state,
     validate_setup,
 )
-from .laws import homing_law
-from .metrics import reach_times, total_cost
+from seacosim.orchestration.homing.laws import homing_law
+from seacosim.orchestration.homing.metrics import reach_times, total_cost
 
 # paper 1, section 4.1: the worst initial condition for lambda = 0.05
 CHI0_WORST = (70.26, 70.26, 5.14, 0.0, 0.0, 0.0)

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ...controllers.fourier_homing.coefficients import TABLE_B8, load_table
-from .laws import law_coefficients
-from .runs import CHI0_WORST, simulate_one
-from .metrics import standardised_costs
+from seacosim.controllers.fourier_homing.coefficients import TABLE_B8, load_table
+from seacosim.orchestration.homing.laws import law_coefficients
+from seacosim.orchestration.homing.runs import CHI0_WORST, simulate_one
+from seacosim.orchestration.homing.metrics import standardised_costs
 
 
 def sweep_point(job):
@@ -44,7 +44,7 @@ def write_sweep(rows, folder, table=TABLE_B8):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ...controllers.fourier_homing.model import fourier_series
+    from seacosim.controllers.fourier_homing.model import fourier_series
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)

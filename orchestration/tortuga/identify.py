@@ -18,10 +18,10 @@ from typing import NamedTuple
 import numpy as np
 from scipy.optimize import minimize
 
-from ...controllers.tortuga_steering.lut import BETAS_DEG, RHO_MINS, lookup
-from ...controllers.tortuga_steering.lut_search import generate
-from ...controllers.tortuga_steering.online import solve
-from ...fmus.tortuga_allocation.model import TortugaParams
+from seacosim.controllers.tortuga_steering.lut import BETAS_DEG, RHO_MINS, lookup
+from seacosim.controllers.tortuga_steering.lut_search import generate
+from seacosim.controllers.tortuga_steering.online import solve
+from seacosim.fmus.tortuga_allocation.model import TortugaParams
 
 PAPER_ORDER = [1, 0, 3, 2]  # the paper's T1 .. T4 are T2, T1, T4, T3 here
 TABLE_1 = {  # beta_d (deg): per rho_min 0.2 .. 1.0, (alpha_1 .. alpha_4 in deg, gain in %), paper 2, Table 1

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed, wrap
+from seacosim.fmus.tortuga_allocation.model import VECTORED, TortugaParams, allocated_speed
+from seacosim.conventions import wrap
 
 SETTLED = 0.75  # the last quarter of a run counts as steady
 
