@@ -86,9 +86,14 @@ def print_json(result):
 
 
 def cmd_demo(args):
+    from seacosim.components import COMPONENTS
+    from seacosim.fmu_build import build_fmu
+    from seacosim.orchestration.cosim import DEFAULT_FMUS
     from seacosim.orchestration.homing.demo import run_demo
 
-    run_demo(args.output)
+    for name in COMPONENTS:  # the FMUs of the co-simulation, FMI 2.0
+        print(f"built {build_fmu(name, DEFAULT_FMUS)}", flush=True)
+    run_demo(args.output, fmu_dir=DEFAULT_FMUS)
     return 0
 
 

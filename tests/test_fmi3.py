@@ -25,7 +25,7 @@ from seacosim.orchestration.homing.laws import law_coefficients
 from seacosim.orchestration.homing.results import run_homing_system
 from seacosim.orchestration.homing.runs import CHI0_WORST
 from seacosim.orchestration.master import run
-from seacosim.orchestration.shipped import SYSTEMS
+from seacosim.orchestration.shipped import FOLDER, SYSTEMS, TWIN_SUFFIX, TWINS
 from seacosim.orchestration.system import load_system, value_type
 
 from fmu_helpers import instance
@@ -141,6 +141,25 @@ def test_fmi3_system_equals_the_fmi2_system(system, stop_time, fmu_dir):
     columns, two = system_rows(system, fmu_dir, stop_time)
     columns3, three = system_rows(f"{system}_fmi3", fmu_dir, stop_time)
     assert columns3 == columns and close(three, two)
+
+
+def test_fmi3_systems_are_generated_from_their_fmi2_systems():
+    """No shipped SSD is a copy of another: a twin differs from its FMI 2.0 system only in its
+    name, its description and its sources, which are the FMI 3.0 builds of the same components."""
+    ssds = sorted(FOLDER.glob("*/SystemStructure.ssd"))
+    assert len({ssd.read_bytes() for ssd in ssds}) == len(ssds) and not any(FOLDER.glob(f"*{TWIN_SUFFIX}"))
+    for name in TWINS:
+        original, twin = (etree.parse(str(SYSTEMS[n] / "SystemStructure.ssd")).getroot() for n in (name, name + TWIN_SUFFIX))
+        assert twin.get("name") == name + TWIN_SUFFIX
+        sources = [(e.get("source"), t.get("source")) for e, t in zip(original.iter("{*}Component"), twin.iter("{*}Component"))]
+        assert sources and all(t == s.replace("resources/", "resources/fmi3/") for s, t in sources)
+        for element in (original, twin):
+            element.set("name", name)
+            for component in element.iter("{*}Component"):
+                component.set("source", "")
+            element.find("{*}System").set("description", "")
+        assert etree.tostring(original) == etree.tostring(twin)
+        assert sorted(p.name for p in SYSTEMS[name].glob("*.ssv")) == sorted(p.name for p in SYSTEMS[name + TWIN_SUFFIX].glob("*.ssv"))
 
 
 def test_fmi3_homing_system_equals_the_batch_engine(fmu_dir):

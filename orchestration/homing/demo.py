@@ -1,5 +1,5 @@
-"""The main job: build the FMUs and co-simulate the MEDUSA Fourier homing system from the
-paper's worst case chi0w (CSV, PNG, metrics); then the batch engine's table of the switching
+"""The main job (`seacosim demo`, which builds the FMUs first): co-simulate the MEDUSA Fourier
+homing system from the paper's worst case chi0w (CSV, PNG, metrics); then the batch engine's table of the switching
 law and the Fourier laws for lambda = 0.05, 0.50, 0.95 with their trajectories."""
 
 import csv
@@ -7,8 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from seacosim.components import COMPONENTS
-from seacosim.fmu_build import build_fmu
 from seacosim.orchestration.cosim import DEFAULT_FMUS
 from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.closed_loop import TRAJECTORY_COLUMNS, HomingSetup
@@ -24,8 +22,6 @@ RUNS = (("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0
 def run_demo(output="results", setup=HomingSetup(), fmu_dir=DEFAULT_FMUS):
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
-    for name in COMPONENTS:
-        print(f"built {build_fmu(name, fmu_dir)}")
     csv_path, png_path = output / "medusa_fourier.csv", output / "medusa_fourier.png"
     metrics = run_homing_system("medusa_fourier", output=csv_path, plot=png_path, fmu_dir=fmu_dir)
     print("\nco-simulation of the FMUs, system medusa_fourier (FourierHoming, lambda = 0.05), Gauss-Seidel:")
