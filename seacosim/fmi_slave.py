@@ -33,8 +33,11 @@ on pythonfmu3) adds the FMI calls of its standard, and the build makes the FMU's
   and the mode, so a replay after a restore is bit-identical; a state names its FMU (model and
   build) and is restored, in memory or serialized, only into that FMU and only if every value
   in it passes the checks of a set;
-- a `sampled` slave (a controller whose output() plans or holds a configuration) keeps what
-  computing its outputs changed only at doStep: reading outputs never changes its state.
+- a sampled controller (one that plans or holds a configuration) implements `make_plan(t)`, a
+  pure function of its inputs, parameters and kept state that returns its plan (new values of
+  its `hidden_state`), and `output(name, plan)`; the base computes the plan once per time,
+  inputs and state, whoever reads, and keeps it at doStep with the inputs of t: reading
+  outputs never changes the state.
 
 Inside an FMU the component's modules are imported once per process, from the folder of the
 first instance; a host may delete that folder and instantiate again from a fresh one. So data
@@ -157,6 +160,11 @@ def _getter(names):
     return operator.attrgetter(*names) if names else (lambda slave: ())
 
 
+def _frozen(values):
+    """Hidden state values as a comparable key (sequences as tuples)."""
+    return tuple(tuple(v) if isinstance(v, (list, np.ndarray)) else v for v in values)
+
+
 def _valid_hidden(value, current):
     """Whether a restored hidden value is finite data of the current value's kind (and length)."""
     def finite(v):
@@ -187,11 +195,6 @@ class CheckedSlave:
     ports: tuple = ()
     terminals: tuple = ()  # FMI 3.0 terminals (terminals.Terminal) over the ports
     hidden_state: tuple = ()  # attribute names that are state but not ports (set in __init__)
-    # True where output() updates hidden state (a plan, a held configuration): a sampled
-    # controller. Its outputs are then evaluated without keeping what that evaluation changed,
-    # and the change is kept once per step, at the start of doStep with the inputs of t, so
-    # the outputs do not depend on how often or when a host reads them.
-    sampled = False
     default_experiment = Experiment(start_time=0.0, stop_time=1600.0, step_size=0.1)
     author = "seacosim"
     license = "MIT"
@@ -210,7 +213,7 @@ class CheckedSlave:
         self._outputs = [port for port in self.ports if port.kind == OUTPUT]
         # outputs of the state alone (no direct feedthrough): what a doStep leaves them is final
         self._state_outputs = [port for port in self._outputs if not port.depends_on]
-        # what a doStep, or a sampled controller's read, may change: undone when it fails
+        # what a doStep may change: undone when it fails
         self._changeable = [port.name for port in self._outputs] + list(self.hidden_state)
         # ports hold numbers or strings (immutable); only hidden state may need a copy
         self._output_getter = _getter([port.name for port in self._outputs])
@@ -228,6 +231,9 @@ class CheckedSlave:
                     self._settable_in_step[kind][vr] = port
         self._output_vrs = {vr for vr, port in self._port_of.items() if port.kind == OUTPUT}
         self._output_values = None  # {output: value} at the present inputs and state, until one changes
+        self.sampled = type(self).make_plan is not CheckedSlave.make_plan
+        self._plan_key = _getter([port.name for port in self.ports if port.kind != OUTPUT])
+        self._sampled_plan = (None, None)  # (time, inputs, parameters and kept state; the plan made of them)
         self._values = {}  # values_of's NamedTuples, until a port of theirs is set
         self._values_using = {}  # port name -> the NamedTuple types in _values with a field of that name
         for status, line in fmu_runtime.REPORT:  # inside an FMU: the interpreter and packages it took
@@ -243,7 +249,7 @@ class CheckedSlave:
         if port.kind == OUTPUT:
             return kind(port.name, causality=self.CAUSALITY.output, variability=self.VARIABILITY[variability],
                         initial=self.INITIAL.calculated, description=port.description,
-                        getter=lambda: self.output(port.name))
+                        getter=lambda: self.outputs()[port.name])
         return kind(port.name, causality=self.CAUSALITY[port.kind], variability=self.VARIABILITY[variability],
                     start=port.start, description=port.description, getter=lambda: getattr(self, port.name),
                     setter=lambda value: self._set(port, value))
@@ -314,18 +320,29 @@ class CheckedSlave:
 
     def outputs(self):
         """{name: value} of every output at the present inputs and state, computed once until a
-        set, a step or a restore changes them. A sampled controller's read changes nothing else
-        (a warning once logged stays logged)."""
+        set, a step or a restore changes them."""
         if self._output_values is None:
-            mark = self._mark() if self.sampled else None
-            try:
-                with np.errstate(all="ignore"):  # a non-finite output is refused below, through the log
-                    values = {port.name: self.output(port.name) for port in self._outputs}
-            finally:
-                if mark is not None:
-                    self._undo(mark, keep_warned=True)
-            self._output_values = values
+            with np.errstate(all="ignore"):  # a non-finite output is refused below, through the log
+                self._output_values = self._evaluate(self._outputs)
         return self._output_values
+
+    def _evaluate(self, ports):
+        if not self.sampled:
+            return {port.name: self.output(port.name) for port in ports}
+        plan = self._plan()
+        return {port.name: self.output(port.name, plan) for port in ports}
+
+    def _plan(self):
+        """A sampled controller's plan at the communication point: make_plan(t), made once per
+        time, inputs, parameters and kept state (a read and the doStep after it: one solve)."""
+        key = (self.time, self._plan_key(self), _frozen(self._hidden_getter(self)))
+        if self._sampled_plan[0] != key:
+            self._sampled_plan = (key, self.make_plan(self.time))
+        return self._sampled_plan[1]
+
+    def make_plan(self, t):
+        """A sampled controller's plan at t: {hidden_state name: value}, from its inputs,
+        parameters and kept state, changing none of them (it may log)."""
 
     def _put(self, vrs, values, kind):
         settable = {} if self.mode == TERMINATED else (
@@ -357,8 +374,9 @@ class CheckedSlave:
         root = Path(package.__file__).parent
         return Path(self.resources) / root.name / Path(path).relative_to(root)
 
-    def output(self, name):
-        """The value of output `name`; wrappers whose outputs feed through from inputs override it."""
+    def output(self, name, plan=None):
+        """The value of output `name` (a sampled controller's from its `plan`); wrappers whose
+        outputs feed through from inputs override it."""
         return getattr(self, name)
 
     def values_of(self, params_type):
@@ -441,13 +459,16 @@ class CheckedSlave:
         try:
             with np.errstate(all="ignore"):  # a bad value is reported below, through the FMI log
                 self.time = current_time
-                # a sampled controller keeps here what its outputs at t, with the inputs of t, made of it
-                values = {port.name: self.output(port.name) for port in self._outputs} if self.sampled else None
+                values = None
+                if self.sampled:  # it keeps here its plan at t, made with the inputs of t
+                    values = self._evaluate(self._outputs)
+                    for name, value in self._plan().items():
+                        setattr(self, name, value)
                 self.advance(current_time, step_size)
                 self.time = current_time + step_size
                 self._output_values = None  # the step changed the state (parameters it leaves alone)
                 if values is None:  # the outputs with feedthrough wait for the inputs of t + h
-                    values = {port.name: self.output(port.name) for port in self._state_outputs}
+                    values = self._evaluate(self._state_outputs)
             if not all(map(math.isfinite, values.values())):
                 bad = [name for name, value in values.items() if not math.isfinite(value)]
                 raise ValueError(f"non-finite {', '.join(bad)} (step size {step_size} too large?)")
@@ -493,18 +514,17 @@ class CheckedSlave:
         self._changed()
 
     def _mark(self):
-        """What a doStep or a sampled read may change (outputs, hidden state, the time, the
-        warnings logged: inputs and parameters it leaves alone), to undo it."""
+        """What a doStep may change (outputs, hidden state, the time, the warnings logged:
+        inputs and parameters it leaves alone), to undo it."""
         values = self._output_getter(self) + tuple(map(_copy, self._hidden_getter(self)))
         return values, self.time, len(self.warned)
 
-    def _undo(self, mark, keep_warned=False):
+    def _undo(self, mark):
         values, self.time, warned = mark
         for name, value in zip(self._changeable, values):
             setattr(self, name, value)
-        if not keep_warned:  # warnings are only ever appended
-            del self.warned[warned:]
-        self._output_values = None  # a step or a read changes no input or parameter: values_of's tuples stand
+        del self.warned[warned:]  # warnings are only ever appended
+        self._output_values = None  # a step changes no input or parameter: values_of's tuples stand
 
     def _build(self):
         """The package this code runs from: seacosim, or an FMU's bundle (named after its hash)."""

@@ -86,6 +86,13 @@ def test_bad_steering_input_is_refused_or_falls_back(fmus):
     steering.free()
 
 
+def alphas(slave, **inputs):
+    """The steering angles a host reads after setting `inputs` through the FMI calls."""
+    vr = {variable.name: ref for ref, variable in slave.vars.items()}
+    slave.set_real([vr[name] for name in inputs], list(inputs.values()))
+    return slave.get_real([vr[f"alpha_{i}"] for i in range(1, 5)])
+
+
 def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
     from seacosim.controllers.tortuga_steering import fmu as steering_fmu
     from seacosim.controllers.tortuga_steering.lut import load, lookup
@@ -95,8 +102,7 @@ def test_infeasible_problem_falls_back_to_the_lut_with_a_warning(monkeypatch):
     monkeypatch.setattr(steering_fmu, "solve", lambda *args, **kw: Solution(np.zeros(4), 0.0, False, False, 1, 0.0))
     slave = bound(steering_fmu.TortugaSteering)(instance_name="unit")
     slave.initialize()
-    slave.beta_d, slave.rho_min = 0.4, 0.7
-    assert [slave.output(f"alpha_{i}") for i in range(1, 5)] == pytest.approx(lookup(load(), 0.4, 0.7))
+    assert alphas(slave, beta_d=0.4, rho_min=0.7) == pytest.approx(lookup(load(), 0.4, 0.7))
     assert any("no feasible configuration" in m.msg and "LUT value is kept" in m.msg for m in slave.log_queue)
 
 
@@ -106,14 +112,15 @@ def test_hysteresis_holds_alpha_while_beta_d_wobbles():
 
     slave = bound(steering_fmu.TortugaSteering)(instance_name="wobble")
     slave.initialize()
-    slave.rho_min = 0.6
+    slave.setup_experiment(0.0)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
     seen = set()
-    for k in range(200):
-        slave.beta_d = math.radians(30.0 + 1.5 * math.sin(0.3 * k))  # within the 2-degree hysteresis
-        seen.add(tuple(slave.output(f"alpha_{i}") for i in range(1, 5)))
+    for k in range(200):  # beta_d within the 2-degree hysteresis of the first
+        seen.add(tuple(alphas(slave, beta_d=math.radians(30.0 + 1.5 * math.sin(0.3 * k)), rho_min=0.6)))
+        slave.do_step(k * 0.05, 0.05)
     assert len(seen) == 1
-    slave.beta_d = math.radians(33.0)  # beyond it: a new configuration
-    assert tuple(slave.output(f"alpha_{i}") for i in range(1, 5)) not in seen
+    assert tuple(alphas(slave, beta_d=math.radians(33.0))) not in seen  # beyond it: a new configuration
 
 
 def test_steered_layout_follows_the_course_whatever_the_heading(fmu_dir):

@@ -25,29 +25,27 @@ class MpcHoming(CheckedSlave):
              min=0.1),
     )
     hidden_state = ("plan_start", "commands")
-    sampled = True  # a plan made by output() is kept at doStep only, whenever a host reads
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.plan_start, self.commands = None, None
-        self._planned = (None, None)  # (arguments, commands) of the last solve: a read, then doStep, solve once
 
     def settings(self):
         return MpcSettings(getattr(self, "lambda"), self.window, self.sample, self.applied, 0.1, self.x_r, self.y_r,
                            self.failed_thruster)
 
-    def output(self, name):  # self.time: the communication point (CheckedSlave)
+    def make_plan(self, t):
+        """The plan in force at t: the one kept, or a new solve once `applied` has passed."""
         settings = self.settings()
-        due = self.plan_start is None or self.time >= self.plan_start + settings.applied - 1e-9
-        if due:
-            start = None if self.commands is None else shifted(self.commands, settings)
-            plant = MedusaParams(a_min=self.a_min, a_max=self.a_max)
-            state = [getattr(self, s) for s in _STATE]
-            arguments = (tuple(state), settings, None if start is None else tuple(start), plant)
-            if self._planned[0] != arguments:
-                self._planned = (arguments, [float(a) for a in plan(state, settings, start, plant)])
-            self.commands = list(self._planned[1])
-            self.plan_start = self.time
-        a = self.commands[min(len(self.commands) - 1, int(math.floor((self.time - self.plan_start) / settings.sample + 1e-9)))]
+        if self.plan_start is not None and t < self.plan_start + settings.applied - 1e-9:
+            return {"plan_start": self.plan_start, "commands": self.commands}
+        start = None if self.commands is None else shifted(self.commands, settings)
+        plant = MedusaParams(a_min=self.a_min, a_max=self.a_max)
+        commands = plan([getattr(self, s) for s in _STATE], settings, start, plant)
+        return {"plan_start": t, "commands": [float(a) for a in commands]}
+
+    def output(self, name, plan):  # self.time: the communication point (CheckedSlave)
+        commands = plan["commands"]
+        a = commands[min(len(commands) - 1, int(math.floor((self.time - plan["plan_start"]) / self.sample + 1e-9)))]
         working = "a_port" if self.failed_thruster == 1 else "a_starboard"
         return a if name == working else 0.0

@@ -23,27 +23,22 @@ class TortugaSteering(CheckedSlave):
              min=0.0),
     )
     hidden_state = ("beta_used", "rho_used", "alpha")
-    sampled = True  # a configuration made by output() is kept at doStep only, whenever a host reads
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.beta_used, self.rho_used, self.alpha = None, None, [0.0] * 4
         # at instantiation, not initialisation: a state restored into a fresh instance needs it too
         self.lut = load(self.resource(SHIPPED))
-        self._configured = (None, None)  # (inputs, alpha) of the last solve: a read, then doStep, solve once
 
-    def output(self, name):
+    def make_plan(self, t):
+        """The configuration held, or a new one once beta_d moved past the hysteresis or rho_min changed."""
         moved = self.beta_used is None or abs(wrap(self.beta_d - self.beta_used)) > self.hysteresis
-        if moved or self.rho_min != self.rho_used:
-            self.reconfigure()
-        return float(self.alpha[int(name[-1]) - 1])
+        if not moved and self.rho_min == self.rho_used:
+            return {"beta_used": self.beta_used, "rho_used": self.rho_used, "alpha": self.alpha}
+        return {"beta_used": self.beta_d, "rho_used": self.rho_min, "alpha": self.configuration()}
 
-    def reconfigure(self):
-        key = (self.beta_d, self.rho_min, self.refine)
-        if self._configured[0] != key:
-            self._configured = (key, self.configuration())
-        self.alpha = list(self._configured[1])
-        self.beta_used, self.rho_used = self.beta_d, self.rho_min
+    def output(self, name, plan):
+        return float(plan["alpha"][int(name[-1]) - 1])
 
     def configuration(self):
         """alpha for beta_d and rho_min: the LUT's, refined by COBYLA where `refine` is 1."""
