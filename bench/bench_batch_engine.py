@@ -51,7 +51,7 @@ def batch_rate():
     ics = sample_ics(N_TRAJ)
     full = HomingSetup()  # 16000 steps
     simulate_batch("fourier", ics[:1], theta)  # compile outside the timing
-    return best_rate(lambda: simulate_batch("fourier", ics, theta, full), N_TRAJ * full.n_steps, 3)
+    return best_rate(lambda: simulate_batch("fourier", ics, theta, setup=full), N_TRAJ * full.n_steps, 3)
 
 
 def batch_rate_without_svml():

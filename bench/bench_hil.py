@@ -22,7 +22,7 @@ def served_controller():
 
 
 def measure(address, factor, wall_seconds):
-    _, rows, report = run_hil("medusa_fourier", [f"Controller={address}"], factor=factor,
+    _, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={address}"], factor=factor,
                               stop_time=round(wall_seconds * factor, 1), fmu_dir=FMUS, deadline=0.5)
     late, link = report["lateness_ms"], report["links"]["Controller"]
     print(f"K = {factor:6g}: {len(rows) - 1:6d} steps, factor reached {report['real_time_factor']:9.4f}, "

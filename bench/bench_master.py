@@ -14,7 +14,9 @@ from machine import describe  # noqa: E402
 
 from fmpy.ssp.simulation import simulate_ssp  # noqa: E402
 
-from seacosim.orchestration.master import GAUSS_SEIDEL, JACOBI, Instance, run  # noqa: E402
+from seacosim.orchestration.algorithms import GAUSS_SEIDEL, JACOBI  # noqa: E402
+from seacosim.orchestration.instance import Instance  # noqa: E402
+from seacosim.orchestration.master import run  # noqa: E402
 from seacosim.orchestration.shipped import SYSTEMS  # noqa: E402
 from seacosim.orchestration.system import load_system  # noqa: E402
 
@@ -38,7 +40,7 @@ def per_step(fn, short=1000, long=3000, repeats=3):
 
 def master(algorithm, fmus=FMUS, name="medusa_fourier"):
     system = load_system(SYSTEMS[name], fmus)
-    return lambda n: run(system, algorithm, stop_time=n * H)
+    return lambda n: run(system, algorithm=algorithm, stop_time=n * H)
 
 
 def fmpy_ssp(n):

@@ -54,7 +54,7 @@ def main():
         print(f"{'FMU':18s} {'zipped MB':>10s} {'extracted MB':>13s} {'ordinary s':>11s} {'self-contained s':>17s}"
               f" {'ratio':>6s}")
         for name in COMPONENTS:
-            builds = {kind: build_fmu(name, tmp / kind, 2, self_contained=kind == "portable")
+            builds = {kind: build_fmu(name, output=tmp / kind, fmi=2, self_contained=kind == "portable")
                       for kind in ("ordinary", "portable")}
             times = {kind: statistics.median(first_step(host, fmu, tmp / f"{kind}_{name}_{k}", kind == "portable")
                                              for k in range(3)) for kind, fmu in builds.items()}

@@ -25,7 +25,8 @@ from machine import describe  # noqa: E402
 from pythonfmu.builder import FmuBuilder  # noqa: E402
 
 from seacosim.components import COMPONENTS  # noqa: E402
-from seacosim.orchestration.master import GAUSS_SEIDEL, Instance  # noqa: E402
+from seacosim.orchestration.algorithms import GAUSS_SEIDEL  # noqa: E402
+from seacosim.orchestration.instance import Instance  # noqa: E402
 from seacosim.orchestration.shipped import SYSTEMS  # noqa: E402
 from seacosim.orchestration.system import load_system  # noqa: E402
 

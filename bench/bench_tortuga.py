@@ -45,7 +45,7 @@ def numpy_seconds(beta, slices=3):
 def solver_stats(algorithm, problems, table, **options):
     times, ok, objectives = [], 0, []
     for beta, rho in problems:
-        result = solve(beta, rho, lut.lookup(table, beta, rho), P, algorithm, **options)
+        result = solve(beta, rho, lut.lookup(table, beta, rho), p=P, algorithm=algorithm, **options)
         times.append(result.seconds)
         ok += result.feasible
         objectives.append(result.V_g)

@@ -6,7 +6,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from seacosim.orchestration.master import GAUSS_SEIDEL, run
+from seacosim.orchestration.algorithms import GAUSS_SEIDEL
+from seacosim.orchestration.master import run
 from seacosim.orchestration.scenario import ScenarioRun, check_scenario, load_scenario
 from seacosim.orchestration.shipped import resolve_system
 from seacosim.orchestration.system import apply_overrides, open_system
@@ -22,7 +23,7 @@ class RunResult:
     events: list  # the scenario events applied: dicts of time, component, variable, action, value
 
 
-def run_system(system_path, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, output=None, step_size=None,
+def run_system(system_path, *, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, output=None, step_size=None,
                fmu_dir=DEFAULT_FMUS, scenario=None):
     """Check and run a system, with the component events of a scenario file; returns a RunResult.
     An archive's extraction folder is removed before this returns, whether the run succeeded or
@@ -30,8 +31,8 @@ def run_system(system_path, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, out
     with open_system(resolve_system(system_path), fmu_dir) as system:
         apply_overrides(system, sets)
         loaded = checked_scenario(scenario, system, stop_time)
-        columns, rows, events = logged_run(system, algorithm, loaded, output, stop_time=stop_time,
-                                           step_size=step_size)
+        columns, rows, events = logged_run(system, algorithm=algorithm, scenario=loaded, output=output,
+                                           stop_time=stop_time, step_size=step_size)
     return RunResult(system, columns, rows, events)
 
 
@@ -46,7 +47,7 @@ def checked_scenario(path, system, stop_time, remote=()):
     return loaded
 
 
-def logged_run(system, algorithm, scenario, output=None, **options):
+def logged_run(system, *, algorithm, scenario, output=None, **options):
     """`master.run` with a loaded scenario's events (None: none), which go to <output>.events.csv
     however the run ends; returns (columns, rows, the events applied)."""
     for warning in system.warnings:
@@ -55,7 +56,7 @@ def logged_run(system, algorithm, scenario, output=None, **options):
     if output:
         Path(output).parent.mkdir(parents=True, exist_ok=True)
     try:
-        columns, rows = run(system, algorithm, output=output, scenario=events, **options)
+        columns, rows = run(system, algorithm=algorithm, output=output, scenario=events, **options)
     finally:
         if output and events is not None:
             write_events(Path(output).with_suffix(".events.csv"), events.log)

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from seacosim.orchestration import wire
 from seacosim.orchestration.cosim import DEFAULT_FMUS, checked_scenario, logged_run
-from seacosim.orchestration.master import JACOBI, Instance
+from seacosim.orchestration.algorithms import JACOBI
+from seacosim.orchestration.instance import Instance
 from seacosim.orchestration.realtime import Pacer
 from seacosim.orchestration.remote import RemoteInstance
 from seacosim.orchestration.scenario import Link
@@ -36,7 +37,7 @@ def parse_remotes(assignments):
     return remotes
 
 
-def run_hil(system_path, remotes=(), factor=1.0, scenario=None, output=None, stop_time=None, sets=(),
+def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, stop_time=None, sets=(),
             fmu_dir=DEFAULT_FMUS, port_map=None, deadline=None):
     """Run a system paced at `factor` times real time; returns (columns, rows, report). A remote
     answer later than `deadline` s of wall time after its request is held (default: the
@@ -71,7 +72,8 @@ def run_hil(system_path, remotes=(), factor=1.0, scenario=None, output=None, sto
                                                               seed=loaded.seed if loaded else 0, deadline=wait)
             return remote_instances[component.name]
 
-        columns, rows, events = logged_run(system, JACOBI, loaded, output, stop_time=stop_time, pacer=pacer,
+        columns, rows, events = logged_run(system, algorithm=JACOBI, scenario=loaded, output=output,
+                                           stop_time=stop_time, pacer=pacer,
                                            instance_factory=instance)
     report = pacer.report(len(rows))
     report["links"] = {name: inst.report() for name, inst in remote_instances.items()}

@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from seacosim.orchestration import wire
-from seacosim.orchestration.master import RunError
+from seacosim.orchestration.instance import RunError
 from seacosim.orchestration.scenario import Link
 
 CONNECT_TIMEOUT = 5.0  # s for the endpoint's answer to INIT

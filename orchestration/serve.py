@@ -16,7 +16,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from seacosim.orchestration import wire, workdirs
-from seacosim.orchestration.master import Instance
+from seacosim.orchestration.instance import Instance
 from seacosim.orchestration.shipped import resolve_system
 from seacosim.orchestration.system import Component, SystemFileError, open_system
 

@@ -70,7 +70,7 @@ def load(tag, flags=None):
 _COMPILED = {}  # key: {file name: bytes}, what this process compiled
 
 
-def compile_kernel(tag, exports, what, numpy_slowdown, digest, level=DEFAULT_LEVEL, cache=None):
+def compile_kernel(tag, *, exports, what, numpy_slowdown, digest, level=DEFAULT_LEVEL, cache=None):
     """{file name: bytes} of the extension module `tag` exporting `exports` ({name: (python
     function, numba signature)}) for `level`, and its description, for the bundle's compiled/.
     `digest` names the sources; with it, numba's version and this Python's ABI, a build reuses

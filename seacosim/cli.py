@@ -58,9 +58,9 @@ def cmd_simulate(args):
     ic = parse_initial_condition(args.ic)
     coeffs = law_coefficients(args.law, args.lam)
     if args.engine == "batch":
-        costs = simulate_batch(args.law, ic, coeffs, setup, plant)[0]
+        costs = simulate_batch(args.law, ic, coeffs, setup=setup, plant=plant)[0]
     else:
-        costs, _ = simulate_one(args.law, ic, coeffs, setup, plant, record=False)
+        costs, _ = simulate_one(args.law, ic, coeffs, setup=setup, plant=plant, record=False)
     result = summary(costs, setup, args.lam)
     if args.json:
         print_json(result)
@@ -92,7 +92,7 @@ def cmd_demo(args):
     from seacosim.orchestration.homing.demo import run_demo
 
     for name in COMPONENTS:  # the FMUs of the co-simulation, FMI 2.0
-        print(f"built {build_fmu(name, DEFAULT_FMUS)}", flush=True)
+        print(f"built {build_fmu(name, output=DEFAULT_FMUS)}", flush=True)
     run_demo(args.output, fmu_dir=DEFAULT_FMUS)
     return 0
 
@@ -108,7 +108,7 @@ def cmd_lut(args):
     output_path(args.output, "--output", (".npz",))  # before the search, not after; numpy would add .npz
     from seacosim.controllers.tortuga_steering.lut_search import generate  # compiles with numba
 
-    table = generate(args.step_deg, TortugaParams())
+    table = generate(args.step_deg, p=TortugaParams())
     lut.save(args.output, table)
     gains = Path(args.output).with_suffix(".gains.csv")
     lut.write_gain_table(gains, table)
@@ -192,9 +192,9 @@ def cmd_optimise(args):
     output_path(args.output, "--output")
     if args.scheduler:
         with executor(args.scheduler) as pool:
-            result = optimise(settings, seed, checkpoint, map_fn=pool.map)
+            result = optimise(settings, seed_theta=seed, checkpoint=checkpoint, map_fn=pool.map)
     else:  # the batch engine's threads already use every core
-        result = optimise(settings, seed, checkpoint)
+        result = optimise(settings, seed_theta=seed, checkpoint=checkpoint)
     rows = load_table(args.output) if Path(args.output).is_file() else {}
     rows[round(args.lam, 6)] = result.theta  # load_table's key for this lambda: a rerun replaces its row
     write_table(args.output, rows, comment=f"Fourier homing coefficients optimised by `seacosim optimise` (GA, "
@@ -240,7 +240,7 @@ def _optimise_all(args):
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     output_path(args.output, "--output")
     with executor(args.scheduler, workers=args.workers) as pool:
-        results = design_all(lambdas, _ga_settings(args, lambdas[0]), args.checkpoint_dir, pool,
+        results = design_all(lambdas, settings=_ga_settings(args, lambdas[0]), folder=args.checkpoint_dir, pool=pool,
                              seed_b8=args.seed_theta == "b8", output=args.output)
         for lam, (_, J, generations) in sorted(results.items()):
             print(f"lambda {lam!r}: J_max {J:.6g} after {generations} generations")
@@ -284,7 +284,7 @@ def cmd_compare_mpc(args):
     output_path(args.output, "--output")
     for lam in lambdas:
         for law, system in (("MPC", "medusa_mpc"), ("Fourier (Table B.8)", "medusa_fourier")):
-            metrics = run_homing_system(system, [f"Controller.lambda={lam}"], stop_time=args.stop_time,
+            metrics = run_homing_system(system, sets=[f"Controller.lambda={lam}"], stop_time=args.stop_time,
                                         fmu_dir=args.fmus)
             minutes = None if metrics["t_stay"] is None else metrics["t_stay"] / 60.0
             rows.append({"lambda": lam, "law": law, "time_min": minutes, "J_ISE": metrics["J_ISE"], "J_E": metrics["J_E"]})
@@ -310,7 +310,8 @@ def cmd_build(args):
 def cmd_validate(args):
     from fmpy.validation import validate_fmu
 
-    from seacosim.orchestration.master import resolution_order, step_count
+    from seacosim.orchestration.algorithms import resolution_order
+    from seacosim.orchestration.master import step_count
     from seacosim.orchestration.shipped import SYSTEMS, resolve_system
     from seacosim.orchestration.system import SystemFileError, open_system
     from seacosim.fmu_folders import fmi3_folder
@@ -352,8 +353,8 @@ def cmd_run(args):
         raise ValueError(f"--R-f must be > 0 and finite, got {args.R_f}")
     output_path(args.output, "--output")
     output_path(args.plot, "--plot", PLOT_SUFFIXES)
-    run = run_system(args.system, args.set, args.algorithm, args.stop_time, args.output, args.step_size, args.fmus,
-                     args.scenario)
+    run = run_system(args.system, sets=args.set, algorithm=args.algorithm, stop_time=args.stop_time, output=args.output,
+                     step_size=args.step_size, fmu_dir=args.fmus, scenario=args.scenario)
     result = tortuga_results.evaluate(run, args.plot) or homing_results.evaluate(run, args.plot, args.R_f)
     if args.json:
         print_json(result)
@@ -371,8 +372,9 @@ def cmd_hil(args):
 
     output_path(args.output, "--output")
     output_path(args.port_map, "--port-map")
-    _, _, report = run_hil(args.system, args.remote, args.real_time_factor, args.scenario, args.output,
-                           args.stop_time, args.set, args.fmus, args.port_map, args.deadline)
+    _, _, report = run_hil(args.system, remotes=args.remote, factor=args.real_time_factor, scenario=args.scenario,
+                           output=args.output, stop_time=args.stop_time, sets=args.set, fmu_dir=args.fmus,
+                           port_map=args.port_map, deadline=args.deadline)
     if args.json:
         print_json(report)
         return 0

@@ -152,7 +152,7 @@ def bundle_hash(name, files, fmi=2):
     return digest.hexdigest()[:12]
 
 
-def compiled_files(name, level=ahead_of_time.DEFAULT_LEVEL, cache=None):
+def compiled_files(name, *, level=ahead_of_time.DEFAULT_LEVEL, cache=None):
     """{path in the bundle: bytes} of the kernels FMU `name` carries compiled for `level`
     (compiled once into the folder `cache`)."""
     component = COMPONENTS[name]
@@ -161,7 +161,8 @@ def compiled_files(name, level=ahead_of_time.DEFAULT_LEVEL, cache=None):
     module = importlib.import_module(f"{component.package}.{component.compiled}")
     exports, what, slowdown, sources = module.ahead_of_time_exports()
     digest = hashlib.sha256(b"".join(Path(source).read_bytes() for source in sources)).hexdigest()
-    built = ahead_of_time.compile_kernel(module.AHEAD_OF_TIME, exports, what, slowdown, digest, level, cache)
+    built = ahead_of_time.compile_kernel(module.AHEAD_OF_TIME, exports=exports, what=what, numpy_slowdown=slowdown,
+                                         digest=digest, level=level, cache=cache)
     return {f"{ahead_of_time.FOLDER}/{file}": data for file, data in built.items()}
 
 
@@ -180,7 +181,7 @@ def _libpython():
     return str(Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME"))
 
 
-def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2, self_contained=False, level=ahead_of_time.DEFAULT_LEVEL):
+def build_fmu(name, *, output=DEFAULT_OUTPUT, fmi=2, self_contained=False, level=ahead_of_time.DEFAULT_LEVEL):
     """Build one FMU of FMI version `fmi` into `output` (the FMI 2.0 folder: an FMI 3.0 FMU goes
     to `fmu_folders.fmi3_folder(output)`); returns its path. `self_contained`: the FMU carries
     its interpreter and packages (`runtime_bundle.py`); `level`: the x86-64 level of its
@@ -188,7 +189,7 @@ def build_fmu(name, output=DEFAULT_OUTPUT, fmi=2, self_contained=False, level=ah
     FmuBuilder = importlib.import_module(f"{PYTHONFMU[fmi]}.builder").FmuBuilder
 
     component = COMPONENTS[name]
-    files = {**bundle_files(name, fmi), **compiled_files(name, level, Path(output) / COMPILED_CACHE)}
+    files = {**bundle_files(name, fmi), **compiled_files(name, level=level, cache=Path(output) / COMPILED_CACHE)}
     digest = bundle_hash(name, files, fmi)
     package = f"seacosim_{name.lower()}_{digest}"
     output = output_folder(output, fmi)
@@ -282,7 +283,7 @@ def system_sources(folder):
     return sorted(set(re.findall(r'source="([^"]+\.fmu)"', (Path(folder) / "SystemStructure.ssd").read_text())))
 
 
-def pack_system(folder, fmu_dir=DEFAULT_OUTPUT, output=None):
+def pack_system(folder, *, fmu_dir=DEFAULT_OUTPUT, output=None):
     """A self-contained .ssp of a system folder: its SSD and .ssv files with the FMUs under
     resources/ (FMI 3.0 ones under resources/fmi3/), for tools that take one archive (libcosim,
     fmpy's simulate_ssp, OMSimulator, ...)."""
@@ -331,11 +332,12 @@ def run(args, parser):
     versions = VERSIONS if args.fmi == "both" else (int(args.fmi),)
     for fmi in versions:
         for name in args.names or COMPONENTS:
-            print(build_fmu(name, args.output, fmi, args.self_contained, args.cpu), flush=True)
+            print(build_fmu(name, output=args.output, fmi=fmi, self_contained=args.self_contained, level=args.cpu),
+                  flush=True)
     if not args.names:  # every system whose FMUs were all built now
         for name, folder in SYSTEMS.items():
             if {fmi_version(source) for source in system_sources(folder)} <= set(versions):
-                print(pack_system(folder, args.output, args.systems / f"{name}.ssp"))
+                print(pack_system(folder, fmu_dir=args.output, output=args.systems / f"{name}.ssp"))
 
 
 def main(argv=None):

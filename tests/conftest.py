@@ -24,7 +24,7 @@ def fmus(tmp_path_factory):
     from seacosim.fmu_build import build_fmu
 
     folder = tmp_path_factory.mktemp("fmus")
-    return {name: build_fmu(name, folder) for name in COMPONENTS}
+    return {name: build_fmu(name, output=folder) for name in COMPONENTS}
 
 
 @pytest.fixture(scope="session")
@@ -33,7 +33,7 @@ def fmus3(fmus):
     from seacosim.fmu_build import build_fmu
 
     folder = Path(fmus["MedusaPlant"]).parent
-    return {name: build_fmu(name, folder, fmi=3) for name in fmus}
+    return {name: build_fmu(name, output=folder, fmi=3) for name in fmus}
 
 
 @pytest.fixture(scope="session")

@@ -2,7 +2,7 @@
 
 from fmpy import read_model_description
 
-from seacosim.orchestration.master import Instance
+from seacosim.orchestration.instance import Instance
 from seacosim.orchestration.system import Component
 
 

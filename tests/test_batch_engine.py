@@ -49,13 +49,13 @@ def test_numpy_vectorised_path_equals_reference(table_b8):
     simulate = make_simulator(LAWS["fourier"].function)
     vectorised = simulate(tuple(ics.T), table_b8[0.5], setup, MedusaParams(), PowerParams(), np.empty((0, 11)))
     for k, ic in enumerate(ics):
-        reference, _ = simulate_one("fourier", ic, table_b8[0.5], setup, record=False)
+        reference, _ = simulate_one("fourier", ic, table_b8[0.5], setup=setup, record=False)
         assert [v[k] for v in vectorised[:2]] == pytest.approx(reference[:2], rel=1e-12)
 
 
 def test_recorded_trajectory_is_consistent(chi0w, table_b8):
     setup = HomingSetup(n_steps=500)
-    costs, traj = simulate_one("fourier", chi0w, table_b8[0.05], setup)
+    costs, traj = simulate_one("fourier", chi0w, table_b8[0.05], setup=setup)
     assert traj.shape == (501, 11)
     assert traj[0, 1:7] == pytest.approx(chi0w)
     assert traj[:, 0] == pytest.approx(np.arange(501) * 0.1)
@@ -72,8 +72,8 @@ def test_a_diverging_run_ends_in_nan_costs_as_on_the_reference_path(setup, plant
     sin/cos); a run that diverges (Euler at 5 s, a thrust 2800 times the paper's) must still end in
     NaN costs, never in finite numbers that read as a result."""
     coeffs = law_coefficients("fourier", 0.5)
-    batch = simulate_batch("fourier", chi0w, coeffs, setup, plant)[0]
+    batch = simulate_batch("fourier", chi0w, coeffs, setup=setup, plant=plant)[0]
     with np.errstate(all="ignore"):  # the plain path overflows on the way, as it should
-        reference, _ = simulate_one("fourier", chi0w, coeffs, setup, plant, record=False)
+        reference, _ = simulate_one("fourier", chi0w, coeffs, setup=setup, plant=plant, record=False)
     assert not np.isfinite(reference[0]) and not np.isfinite(reference[1])
     assert np.isnan(batch[0]) and np.isnan(batch[1])

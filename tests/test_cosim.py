@@ -17,7 +17,9 @@ from seacosim.orchestration.shipped import SYSTEMS
 from seacosim.orchestration.homing.closed_loop import HomingSetup
 from seacosim.orchestration.homing.laws import law_coefficients
 from seacosim.orchestration.homing.runs import CHI0_WORST
-from seacosim.orchestration.master import JACOBI, RunError, resolution_order, run
+from seacosim.orchestration.algorithms import JACOBI, resolution_order
+from seacosim.orchestration.instance import RunError
+from seacosim.orchestration.master import run
 from seacosim.fmu_build import pack_system
 from seacosim.orchestration.system import SystemFileError, load_system, open_system
 
@@ -35,7 +37,7 @@ def system_copy(tmp_path, name, fmu_dir, edit=lambda text: text):
 def test_gauss_seidel_cosimulation_equals_batch_engine(law, lam, fmu_dir):
     system = "medusa_fourier" if law == "fourier" else "medusa_switching"
     sets = [f"Controller.lambda={lam}"] if lam is not None else []
-    cosim = run_homing_system(system, sets, fmu_dir=fmu_dir)
+    cosim = run_homing_system(system, sets=sets, fmu_dir=fmu_dir)
     batch = simulate_batch(law, CHI0_WORST, law_coefficients(law, lam))[0]
     assert cosim["J_ISE"] == pytest.approx(batch[0], rel=1e-9)
     assert cosim["J_E"] == pytest.approx(batch[1], rel=1e-9)
@@ -62,12 +64,12 @@ def test_swapping_the_law_is_one_component(fmu_dir):
 def test_libcosim_runs_the_packed_archive_and_equals_jacobi(tmp_path, fmu_dir):
     n = 16000
     path = tmp_path / "libcosim.npy"
-    archive = pack_system(SYSTEMS["medusa_fourier"], fmu_dir, tmp_path / "medusa_fourier.ssp")
+    archive = pack_system(SYSTEMS["medusa_fourier"], fmu_dir=fmu_dir, output=tmp_path / "medusa_fourier.ssp")
     subprocess.run([sys.executable, str(Path(__file__).with_name("libcosim_trajectory.py")),
                     str(archive), str(path), str(n)], check=True, capture_output=True)
     theirs = np.load(path)
     with open_system(archive) as system:
-        columns, rows = run(system, JACOBI)
+        columns, rows = run(system, algorithm=JACOBI)
     ours = np.array(rows)[1:, [columns.index(f"Plant.{name}") for name in ("x", "y", "psi", "u", "v", "r")]]
     assert theirs.shape == ours.shape == (n, 6)
     # relative to each signal's range: the two differ by ulps from step 2 on (libcosim steps the
@@ -80,7 +82,7 @@ def test_libcosim_runs_the_packed_archive_and_equals_jacobi(tmp_path, fmu_dir):
 
 def test_jacobi_delays_the_controller_by_one_step(fmu_dir):
     system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
-    columns, rows = run(system, JACOBI, stop_time=100.0)
+    columns, rows = run(system, algorithm=JACOBI, stop_time=100.0)
     data = np.array(rows)
     x, y, psi, a = (data[:, columns.index(c)] for c in ("Plant.x", "Plant.y", "Plant.psi", "Controller.a_port"))
     theta = law_coefficients("fourier", 0.05)
@@ -140,7 +142,7 @@ def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, fmu_dir):
     system = load_system(folder)
     with pytest.raises(SystemFileError, match="algebraic loop under Gauss-Seidel: .*Controller.*Power"):
         resolution_order(system)
-    columns, rows = run(system, JACOBI, stop_time=1.0)  # Jacobi has no loop to resolve
+    columns, rows = run(system, algorithm=JACOBI, stop_time=1.0)  # Jacobi has no loop to resolve
     assert len(rows) == 11
 
 
@@ -160,7 +162,7 @@ def test_fmu_failure_midway_keeps_the_results_and_names_the_fmu(tmp_path, fmu_di
                                        r"(Discard: .*non-finite|Error: .*the model gives a non-finite \w+ = (inf|nan|-inf)|"
                                        r"Error: .*output (Plant|Power)\.\w+ is (inf|nan|-inf))") \
             as error:
-        run_homing_system("medusa_fourier", ["Plant.K=1"], output=output, fmu_dir=fmu_dir)
+        run_homing_system("medusa_fourier", sets=["Plant.K=1"], output=output, fmu_dir=fmu_dir)
     assert error.value.time > 0.0
     with open(output) as f:
         rows = list(csv.reader(f))

@@ -13,7 +13,7 @@ POINT_A = (-86.0, -19.0, np.pi / 2, 0.0, 0.0, 0.0)
 def test_every_fourier_law_reaches_5_m_under_half_v_f_current(table_b8):
     setup = HomingSetup(current_y=-0.5 * V_F, R_f=5.0)
     lams = sorted(table_b8)
-    out = simulate_batch("fourier", POINT_A, [table_b8[lam] for lam in lams], setup)
+    out = simulate_batch("fourier", POINT_A, [table_b8[lam] for lam in lams], setup=setup)
     times = {lam: reach_times(row[2], row[3], setup.n_steps, setup.dT) for lam, row in zip(lams, out)}
     print("\nlambda: t_first / t_stay (s), R_f = 5 m, current 0.5 v_f along -y from A")
     for lam, (t_first, t_stay) in times.items():
@@ -23,5 +23,5 @@ def test_every_fourier_law_reaches_5_m_under_half_v_f_current(table_b8):
 
 def test_current_changes_the_run(table_b8):
     calm = simulate_batch("fourier", POINT_A, table_b8[0.5])
-    drift = simulate_batch("fourier", POINT_A, table_b8[0.5], HomingSetup(current_y=-0.5 * V_F))
+    drift = simulate_batch("fourier", POINT_A, table_b8[0.5], setup=HomingSetup(current_y=-0.5 * V_F))
     assert abs(drift[0, 0] / calm[0, 0] - 1) > 1e-3

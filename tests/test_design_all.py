@@ -24,7 +24,7 @@ def test_two_dask_workers_do_every_lambda_once_with_the_sequential_rows(tmp_path
     optimise(SETTINGS._replace(lam=0.5, generations=1), checkpoint=checkpoint_path(folder, 0.5), **QUIET)
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
             Client(cluster) as client:
-        results = design_all(lambdas, SETTINGS, folder, client.get_executor(), output=tmp_path / "table.csv")
+        results = design_all(lambdas, settings=SETTINGS, folder=folder, pool=client.get_executor(), output=tmp_path / "table.csv")
     assert sorted(results) == lambdas
     table = load_table(tmp_path / "table.csv")
     assert sorted(table) == lambdas

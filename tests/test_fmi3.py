@@ -163,7 +163,7 @@ def test_fmi3_systems_are_generated_from_their_fmi2_systems():
 
 
 def test_fmi3_homing_system_equals_the_batch_engine(fmu_dir):
-    cosim = run_homing_system("medusa_fourier_fmi3", ["Controller.lambda=0.5"], fmu_dir=fmu_dir)
+    cosim = run_homing_system("medusa_fourier_fmi3", sets=["Controller.lambda=0.5"], fmu_dir=fmu_dir)
     batch = simulate_batch("fourier", CHI0_WORST, law_coefficients("fourier", 0.5))[0]
     assert cosim["J_ISE"] == pytest.approx(batch[0], rel=1e-9)
     assert cosim["J_E"] == pytest.approx(batch[1], rel=1e-9)

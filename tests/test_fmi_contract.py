@@ -21,7 +21,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2LastSuccessfulTime, fmi2Terminated
 
 from seacosim.components import COMPONENTS
-from seacosim.orchestration.master import Instance, RunError
+from seacosim.orchestration.instance import Instance, RunError
 from seacosim.orchestration.system import Component
 
 from fmu_helpers import instance

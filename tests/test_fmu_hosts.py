@@ -19,7 +19,7 @@ from fmpy.fmi2 import FMU2Slave
 
 from seacosim.components import COMPONENTS
 from seacosim.fmu_folders import fmi3_folder
-from seacosim.orchestration.master import Instance, RunError
+from seacosim.orchestration.instance import Instance, RunError
 from seacosim.orchestration.system import Component
 
 HERE = Path(__file__).resolve().parent

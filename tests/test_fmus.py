@@ -88,7 +88,7 @@ def test_two_builds_do_not_shadow_each_other(tmp_path, fmus, monkeypatch):
         return files
 
     monkeypatch.setattr(fmu_build, "bundle_files", changed)
-    other = build_fmu("MedusaPlant", tmp_path / "other")
+    other = build_fmu("MedusaPlant", output=tmp_path / "other")
     names = [zipfile.ZipFile(f).read("resources/slavemodule.txt").decode() for f in (fmus["MedusaPlant"], other)]
     assert names[0] != names[1]
     a = instance(fmus["MedusaPlant"], "a", {"x0": 0.0, "y0": 0.0, "psi0": 0.0})

@@ -14,7 +14,8 @@ import pytest
 from seacosim.cli import main
 from seacosim.orchestration.hil import run_hil
 from seacosim.orchestration.homing.results import homing_metrics
-from seacosim.orchestration.master import JACOBI, run
+from seacosim.orchestration.algorithms import JACOBI
+from seacosim.orchestration.master import run
 from seacosim.orchestration.shipped import SYSTEMS
 from seacosim.orchestration.system import SystemFileError, load_system
 
@@ -51,9 +52,9 @@ def scenario(tmp_path, text):
 
 def test_served_controller_at_50_times_real_time_equals_the_jacobi_run(controller, fmu_dir, tmp_path):
     # a generous deadline: on a loaded machine a late answer then delays the step instead of being held
-    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=50.0,
+    columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=50.0,
                                     stop_time=200.0, fmu_dir=fmu_dir, port_map=tmp_path / "ports.json", deadline=0.5)
-    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), JACOBI,
+    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), algorithm=JACOBI,
                                                 stop_time=200.0)[1])
     assert ours.shape == theirs.shape == (2001, len(columns))
     assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
@@ -69,11 +70,11 @@ def test_served_fmi3_controller_stands_in_for_the_fmi2_one(fmu_dir, tmp_path):
     served = Served([sys.executable, "-m", "seacosim.cli", "serve", "medusa_fourier_fmi3.Controller", "--fmus",
                      str(fmu_dir), "--listen", "udp://127.0.0.1:0"])
     try:
-        columns, rows, report = run_hil("medusa_fourier", [f"Controller={served.address}"], factor=50.0,
+        columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={served.address}"], factor=50.0,
                                         stop_time=100.0, fmu_dir=fmu_dir, deadline=0.5)
     finally:
         served.kill()
-    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), JACOBI,
+    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), algorithm=JACOBI,
                                                 stop_time=100.0)[1])
     assert ours.shape == theirs.shape == (1001, len(columns))
     assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
@@ -83,7 +84,7 @@ def test_served_fmi3_controller_stands_in_for_the_fmi2_one(fmu_dir, tmp_path):
 @pytest.mark.slow
 def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(controller, fmu_dir, tmp_path):
     faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.02}\n")
-    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=200.0,
+    columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=200.0,
                                     scenario=faults, stop_time=1300.0, fmu_dir=fmu_dir)
     link = report["links"]["Controller"]
     assert len(rows) == 13001
@@ -94,7 +95,7 @@ def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(cont
     print(f"\n{link['dropped']} packets dropped, {link['held_steps']} steps held ({link['held_for_drops']} for drops)")
     system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
     dropped = homing_metrics(columns, rows, system)
-    clean = homing_metrics(*run(system, JACOBI, stop_time=1300.0), system)
+    clean = homing_metrics(*run(system, algorithm=JACOBI, stop_time=1300.0), system)
     print(f"\ntimes to reach R_f = 5 m, first entry / entry to stay: with 10 % drop {dropped['t_first']} / "
           f"{dropped['t_stay']} s, without {clean['t_first']} / {clean['t_stay']} s")
     assert dropped["t_first"] is not None and dropped["t_stay"] is not None
@@ -103,7 +104,7 @@ def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(cont
 def test_outage_delay_and_duplicates_on_the_link(controller, fmu_dir, tmp_path):
     faults = scenario(tmp_path, "version: 1\nseed: 5\nlinks:\n  Controller: {delay: 0.002, jitter: 0.001, "
                                 "duplicate: 0.3, outage: [20, 25], hold: 1.0, failsafe: {a_port: 7.5}}\n")
-    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=100.0,
+    columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=100.0,
                                     scenario=faults, stop_time=40.0, fmu_dir=fmu_dir, deadline=0.05)
     link = report["links"]["Controller"]
     around = [t for t in link["transitions"] if 19.9 < t["time"] < 29.0]  # a loaded machine may add late answers
@@ -125,7 +126,7 @@ def test_outage_delay_and_duplicates_on_the_link(controller, fmu_dir, tmp_path):
 def test_killed_controller_meets_the_fail_safe_and_the_plant_runs_on(controller, fmu_dir, tmp_path):
     output = tmp_path / "run.csv"
     threading.Timer(1.0, controller.kill).start()  # at about t = 50 s of the 100 s run
-    columns, rows, report = run_hil("medusa_fourier", [f"Controller={controller.address}"], factor=50.0,
+    columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=50.0,
                                     stop_time=100.0, fmu_dir=fmu_dir, output=output, deadline=0.05)
     transitions = report["links"]["Controller"]["transitions"]
     assert [t["state"] for t in transitions] == ["hold", "failsafe"]
@@ -141,7 +142,7 @@ def test_killed_controller_meets_the_fail_safe_and_the_plant_runs_on(controller,
 def test_reference_endpoint_in_plain_python_runs_as_the_controller(fmu_dir, tmp_path):
     client = Served([sys.executable, str(EXAMPLES / "udp_endpoint.py"), "127.0.0.1", "0"])
     try:
-        columns, rows, report = run_hil("medusa_fourier", [f"Controller={client.address}"], factor=100.0,
+        columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={client.address}"], factor=100.0,
                                         stop_time=300.0, fmu_dir=fmu_dir, deadline=0.5)
     finally:
         client.kill()
@@ -179,7 +180,7 @@ def test_an_endpoint_that_does_not_answer_is_named(fmu_dir):
         silent.bind(("127.0.0.1", 0))
         port = silent.getsockname()[1]
         with pytest.raises(Exception, match=f"endpoint udp://127.0.0.1:{port} did not answer within 5 s"):
-            run_hil("medusa_fourier", [f"Controller=udp://127.0.0.1:{port}"], factor=100.0, stop_time=1.0,
+            run_hil("medusa_fourier", remotes=[f"Controller=udp://127.0.0.1:{port}"], factor=100.0, stop_time=1.0,
                     fmu_dir=fmu_dir)
     with pytest.raises(SystemFileError, match="is not udp://HOST:PORT"):
-        run_hil("medusa_fourier", ["Controller=udp://nowhere"], fmu_dir=fmu_dir)
+        run_hil("medusa_fourier", remotes=["Controller=udp://nowhere"], fmu_dir=fmu_dir)

@@ -21,7 +21,7 @@ def test_rotation_about_recovery_point_leaves_costs_unchanged(law, lam, chi0w):
     setup = HomingSetup(x_r=12.0, y_r=-7.0)
     ic = chi0w + [12.0, -7.0, 0, 0, 0, 0]
     phis = np.linspace(0.0, 2 * np.pi, 7)[1:-1]
-    out = simulate_batch(law, [rotated(ic, phi, 12.0, -7.0) for phi in [0.0, *phis]], law_coefficients(law, lam), setup)
+    out = simulate_batch(law, [rotated(ic, phi, 12.0, -7.0) for phi in [0.0, *phis]], law_coefficients(law, lam), setup=setup)
     for row in out[1:]:
         assert row[:2] == pytest.approx(out[0, :2], rel=1e-9)
 
@@ -29,9 +29,9 @@ def test_rotation_about_recovery_point_leaves_costs_unchanged(law, lam, chi0w):
 @pytest.mark.parametrize("law, lam", [("fourier", 0.50), ("switching", None)])
 def test_failed_portside_mirrors_failed_starboard(law, lam, chi0w):
     coeffs = law_coefficients(law, lam)
-    costs, starboard = simulate_one(law, chi0w, coeffs, HomingSetup(n_steps=6000))
+    costs, starboard = simulate_one(law, chi0w, coeffs, setup=HomingSetup(n_steps=6000))
     mirror_ic = chi0w * [1, -1, -1, 1, -1, -1]
-    mirror_costs, port = simulate_one(law, mirror_ic, coeffs, HomingSetup(n_steps=6000, failed_thruster=FAILED_PORT))
+    mirror_costs, port = simulate_one(law, mirror_ic, coeffs, setup=HomingSetup(n_steps=6000, failed_thruster=FAILED_PORT))
     # columns: time x y psi u v r a_port a_starboard P E
     assert port[:, [1, 4]] == pytest.approx(starboard[:, [1, 4]], rel=1e-9, abs=1e-9)
     assert port[:, [2, 3, 5, 6]] == pytest.approx(-starboard[:, [2, 3, 5, 6]], rel=1e-9, abs=1e-9)

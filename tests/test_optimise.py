@@ -49,17 +49,17 @@ def test_from_random_theta_the_best_decreases_monotonically():
 def test_a_resumed_run_equals_an_uninterrupted_one(tmp_path, seeded):
     settings = GASettings(lam=0.5, population=8, generations=5, n_ics=8, seed=5)
     seed_theta = theta_for_lambda(0.5) if seeded else None
-    whole = optimise(settings, seed_theta, progress=lambda _: None)
+    whole = optimise(settings, seed_theta=seed_theta, progress=lambda _: None)
     checkpoint = tmp_path / "ga.npz"
     for generations in (1, 3, 5):  # killed after generation 1, then after 3, then run to the end
-        resumed = optimise(settings._replace(generations=generations), seed_theta, checkpoint, progress=lambda _: None)
+        resumed = optimise(settings._replace(generations=generations), seed_theta=seed_theta, checkpoint=checkpoint, progress=lambda _: None)
     assert resumed.history == whole.history and np.array_equal(resumed.theta, whole.theta)
     assert resumed.J_max == whole.J_max and resumed.generations == 5
     assert np.array_equal(resumed.seed_J_max, whole.seed_J_max, equal_nan=True)
     with pytest.raises(ValueError, match="belongs to another run"):
-        optimise(settings._replace(lam=0.6), seed_theta, checkpoint, progress=lambda _: None)
+        optimise(settings._replace(lam=0.6), seed_theta=seed_theta, checkpoint=checkpoint, progress=lambda _: None)
     with pytest.raises(ValueError, match="belongs to another run"):
-        optimise(settings, None if seeded else theta_for_lambda(0.5), checkpoint, progress=lambda _: None)
+        optimise(settings, seed_theta=None if seeded else theta_for_lambda(0.5), checkpoint=checkpoint, progress=lambda _: None)
 
 
 def test_a_checkpoint_is_plain_arrays_and_leaves_no_temporary_file(tmp_path):
@@ -247,7 +247,7 @@ def test_fourier_fmu_reads_a_written_coefficient_table(tmp_path, fmu_dir):
     table = tmp_path / "theta.csv"
     write_table(table, {0.42: theta}, comment="test")
     assert load_table(table)[0.42] == pytest.approx(theta, rel=1e-6)
-    cosim = run_homing_system("medusa_fourier", [f"Controller.coefficients_file={table}", "Controller.lambda=0.42"],
+    cosim = run_homing_system("medusa_fourier", sets=[f"Controller.coefficients_file={table}", "Controller.lambda=0.42"],
                               fmu_dir=fmu_dir)
     batch = simulate_batch("fourier", CHI0_WORST, load_table(table)[0.42])[0]
     assert cosim["J_ISE"] == pytest.approx(batch[0], rel=1e-9) and cosim["J_E"] == pytest.approx(batch[1], rel=1e-9)

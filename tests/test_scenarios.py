@@ -23,15 +23,15 @@ def test_thruster_failing_at_300_s_equals_the_plants_fault_time(tmp_path, fmu_di
     # the law drives the starboard thruster (as for a failed portside one), so the fault stops the vehicle
     law = ["Controller.failed_thruster=2"]
     scenario = scenario_file(tmp_path, "version: 1\nevents:\n  - {time: 300, set: Plant.failed_thruster, value: 1}\n")
-    evented = run_system("medusa_fourier", law + ["Plant.failed_thruster=0"], stop_time=600.0, fmu_dir=fmu_dir,
+    evented = run_system("medusa_fourier", sets=law + ["Plant.failed_thruster=0"], stop_time=600.0, fmu_dir=fmu_dir,
                          scenario=scenario)
-    own = run_system("medusa_fourier", law + ["Plant.fault_time=300"], stop_time=600.0, fmu_dir=fmu_dir)
+    own = run_system("medusa_fourier", sets=law + ["Plant.fault_time=300"], stop_time=600.0, fmu_dir=fmu_dir)
     assert evented.columns == own.columns
     a, b = np.array(evented.rows), np.array(own.rows)
     assert np.max(np.abs(a - b) / np.maximum(1.0, np.abs(b))) <= 1e-12
     assert evented.events == [{"time": 300.0, "component": "Plant", "variable": "failed_thruster", "action": "set",
                                "value": 1.0}]
-    healthy = run_system("medusa_fourier", law + ["Plant.failed_thruster=0"], stop_time=600.0, fmu_dir=fmu_dir)
+    healthy = run_system("medusa_fourier", sets=law + ["Plant.failed_thruster=0"], stop_time=600.0, fmu_dir=fmu_dir)
     u = evented.columns.index("Plant.u")
     assert abs(np.array(healthy.rows)[-1, u]) > 0.05 and abs(b[-1, u]) < 0.01  # without thrust it stops
 

@@ -42,7 +42,7 @@ def portable(fmus, fmus3, tmp_path_factory):
     """The nine self-contained FMUs of both versions (built after the ordinary ones, whose compiled
     prediction they share): {fmi: {name: path}}."""
     folder = tmp_path_factory.mktemp("self_contained") / "fmus"
-    return {fmi: {name: build_fmu(name, folder, fmi, self_contained=True) for name in COMPONENTS} for fmi in (2, 3)}
+    return {fmi: {name: build_fmu(name, output=folder, fmi=fmi, self_contained=True) for name in COMPONENTS} for fmi in (2, 3)}
 
 
 @pytest.fixture(scope="module")
@@ -166,8 +166,8 @@ def test_self_contained_fmus_pass_fmpy_validate_and_run_in_fmpy_here(portable, f
 
 def test_a_packed_system_of_self_contained_fmus_runs_with_seacosim_run(portable, fmu_dir, tmp_path):
     folder = Path(portable[2]["MedusaPlant"]).parent
-    ssp = pack_system(SYSTEMS["medusa_fourier"], folder, tmp_path / "portable.ssp")
-    ordinary = pack_system(SYSTEMS["medusa_fourier"], fmu_dir, tmp_path / "ordinary.ssp")
+    ssp = pack_system(SYSTEMS["medusa_fourier"], fmu_dir=folder, output=tmp_path / "portable.ssp")
+    ordinary = pack_system(SYSTEMS["medusa_fourier"], fmu_dir=fmu_dir, output=tmp_path / "ordinary.ssp")
     results = []
     for system in (ssp, ordinary):
         out = tmp_path / f"{system.stem}.csv"
@@ -221,7 +221,7 @@ def test_a_cpu_without_the_compiled_prediction_s_instructions_runs_numpy(hosts, 
                  None)
     if level is None:
         pytest.skip("this CPU has every flag of x86-64-v4: no level it lacks to build for")
-    fmu = build_fmu("MpcHoming", tmp_path / "fmus", 2, self_contained=True, level=level)
+    fmu = build_fmu("MpcHoming", output=tmp_path / "fmus", fmi=2, self_contained=True, level=level)
     rows, _, log = c_run(hosts[2], fmu, tmp_path / "mpc", 2)
     assert f"of {level}): it runs in numpy" in log and "this CPU lacks" in log
     assert rows.shape == (STEPS + 1, 3) and np.all(np.isfinite(rows)) and rows[:, 1:].any()
@@ -301,7 +301,7 @@ def test_libcosim_runs_a_packed_system_of_self_contained_fmus_as_the_ordinary_on
     n = 2000
     trajectories = []
     for name, folder in (("portable", Path(portable[2]["MedusaPlant"]).parent), ("ordinary", fmu_dir)):
-        archive = pack_system(SYSTEMS["medusa_fourier"], folder, tmp_path / f"{name}.ssp")
+        archive = pack_system(SYSTEMS["medusa_fourier"], fmu_dir=folder, output=tmp_path / f"{name}.ssp")
         subprocess.run([sys.executable, str(Path(__file__).with_name("libcosim_trajectory.py")), str(archive),
                         str(tmp_path / f"{name}.npy"), str(n)], check=True, capture_output=True)
         trajectories.append(np.load(tmp_path / f"{name}.npy"))

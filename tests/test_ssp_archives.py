@@ -11,7 +11,7 @@ import pytest
 from seacosim.cli import main
 from seacosim.fmu_build import pack_system
 from seacosim.orchestration.homing.results import run_homing_system
-from seacosim.orchestration.master import RunError
+from seacosim.orchestration.instance import RunError
 from seacosim.orchestration.shipped import SYSTEMS
 from seacosim.orchestration.system import SystemFileError, load_system
 
@@ -19,7 +19,7 @@ from seacosim.orchestration.system import SystemFileError, load_system
 @pytest.fixture(scope="module")
 def archives(fmu_dir, tmp_path_factory):
     folder = tmp_path_factory.mktemp("systems")
-    return {name: pack_system(path, fmu_dir, folder / f"{name}.ssp") for name, path in SYSTEMS.items()}
+    return {name: pack_system(path, fmu_dir=fmu_dir, output=folder / f"{name}.ssp") for name, path in SYSTEMS.items()}
 
 
 def _extraction_folders():
@@ -40,7 +40,7 @@ def test_every_shipped_archive_validates_and_runs(name, archives, fmu_dir, capsy
 def test_archive_folder_is_removed_after_a_failing_run(archives):
     before = _extraction_folders()
     with pytest.raises(RunError, match="non-finite| is (inf|nan)"):
-        run_homing_system(archives["medusa_fourier"], ["Plant.K=1"])
+        run_homing_system(archives["medusa_fourier"], sets=["Plant.K=1"])
     assert _extraction_folders() == before
 
 

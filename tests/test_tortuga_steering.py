@@ -55,7 +55,7 @@ def test_cobyla_never_worse_than_its_lut_start_and_respects_constraints():
     for _ in range(25):
         beta, rho_min = rng.uniform(-np.pi, np.pi), rng.uniform(0.15, 1.0)
         start = lut.lookup(table, beta, rho_min)
-        result = solve(beta, rho_min, start, p)
+        result = solve(beta, rho_min, start, p=p)
         v0, ok0 = within_tolerances(start, beta, rho_min, p)
         if ok0:
             assert result.feasible and result.V_g >= v0 - 1e-12
@@ -69,7 +69,7 @@ def test_cobyla_at_a_lut_point_keeps_or_improves_the_entry():
     table, p = lut.load(), TortugaParams()
     for k, r in ((0, 0), (5, 0), (5, 4), (9, 2)):
         beta, rho = np.deg2rad(table["beta_deg"][k]), table["rho_min"][r]
-        result = solve(beta, rho, table["alpha"][k, r], p)
+        result = solve(beta, rho, table["alpha"][k, r], p=p)
         assert result.feasible and result.V_g >= table["V_g"][k, r] - 1e-12
 
 
@@ -78,7 +78,7 @@ def test_slsqp_with_analytic_gradients_solves_the_same_problems():
     rng = np.random.default_rng(5)
     for _ in range(5):
         beta, rho_min = rng.uniform(0, np.pi / 2), rng.uniform(0.2, 1.0)
-        result = solve(beta, rho_min, lut.lookup(table, beta, rho_min), p, "slsqp")
+        result = solve(beta, rho_min, lut.lookup(table, beta, rho_min), p=p, algorithm="slsqp")
         assert result.feasible
 
 
@@ -86,7 +86,7 @@ def test_slsqp_with_analytic_gradients_solves_the_same_problems():
 @pytest.mark.parametrize("step_deg", [5.0, 10.0])
 def test_coarse_lut_has_no_empty_cells_and_names_the_ones_it_filled(step_deg):
     p = TortugaParams()
-    table = lut_search.generate(step_deg, p, progress=False)
+    table = lut_search.generate(step_deg, p=p, progress=False)
     assert np.all(np.isfinite(table["alpha"])) and np.all(np.isfinite(table["gain"]))
     assert len(table["filled"]) > 0  # this data leaves some cells empty on a coarse grid
     for cell in table["filled"]:
@@ -150,7 +150,7 @@ def test_isres_takes_a_lut_start_from_outside_its_box():
     beta = np.deg2rad(-114.0)  # its nearest entry, mirrored from beta_d 70, has a thruster 63 deg off
     start = lut.lookup(table, beta, 1.0)
     assert np.any(np.abs(wrap(start - beta)) > np.deg2rad(60.0))
-    result = solve(beta, 1.0, start, p, "isres", maxtime=0.2)
+    result = solve(beta, 1.0, start, p=p, algorithm="isres", maxtime=0.2)
     assert result.alpha.shape == (4,)
 
 
@@ -168,7 +168,7 @@ def test_compiled_problem_equals_the_numpy_model(reading, objective_tol, monkeyp
     compiled = [online.evaluate(a, b, r, p) for a, b, r in
                 zip(rng.uniform(-np.pi, np.pi, (50, 4)), rng.uniform(0, np.pi / 2, 50), rng.uniform(0.2, 1.0, 50))]
     problems = [(np.deg2rad(b), r, lut.lookup(lut.load(), np.deg2rad(b), r)) for b, r in ((5, 1.0), (37, 0.6), (62, 0.3))]
-    solved = [solve(b, r, start, p) for b, r, start in problems]
+    solved = [solve(b, r, start, p=p) for b, r, start in problems]
     monkeypatch.setattr(online, "_compiled", lambda: None)  # the numpy path
     rng = np.random.default_rng(int(reading))
     plain = [online.evaluate(a, b, r, p) for a, b, r in
@@ -176,7 +176,7 @@ def test_compiled_problem_equals_the_numpy_model(reading, objective_tol, monkeyp
     for (v1, c1), (v2, c2) in zip(compiled, plain):
         assert v1 == pytest.approx(v2, abs=1e-12) and c1 == pytest.approx(c2, abs=1e-12)
     for (b, r, start), fast in zip(problems, solved):
-        slow = solve(b, r, start, p)
+        slow = solve(b, r, start, p=p)
         assert fast.V_g == pytest.approx(slow.V_g, abs=objective_tol) and fast.feasible == slow.feasible
 
 
@@ -197,7 +197,7 @@ def test_nlopt_c_runs_the_compiled_callbacks_and_reports_a_failure_by_its_code()
     assert data[kernel.COUNT] > 10 and np.all(data[kernel.LAST_C:kernel.LAST_C + 5] <= online.TOLERANCES)
     # lower bounds above the upper ones: NLOPT_INVALID_ARGS (-2), and solve would keep its start
     assert nlopt_c.minimise(nlopt.LN_COBYLA, start.copy(), *args, np.full(4, 4.0), np.full(4, -4.0), 1e-7, 2000) == -2
-    first, again = (solve(0.3, 0.5, start, p, "isres", maxeval=3000, seed=7) for _ in range(2))
+    first, again = (solve(0.3, 0.5, start, p=p, algorithm="isres", maxeval=3000, seed=7) for _ in range(2))
     assert np.array_equal(first.alpha, again.alpha) and first.evaluations == again.evaluations == 3000
 
 
@@ -206,8 +206,8 @@ def test_without_nlopts_c_api_the_python_binding_solves_the_compiled_problem_ali
 
     table, p = lut.load(), TortugaParams()
     problems = [(0.3, 0.5), (-2.0, 0.9)]
-    through_c = [solve(b, r, lut.lookup(table, b, r), p) for b, r in problems]
+    through_c = [solve(b, r, lut.lookup(table, b, r), p=p) for b, r in problems]
     monkeypatch.setattr(nlopt_c, "available", lambda: False)
-    through_python = [solve(b, r, lut.lookup(table, b, r), p) for b, r in problems]
+    through_python = [solve(b, r, lut.lookup(table, b, r), p=p) for b, r in problems]
     for fast, slow in zip(through_c, through_python):
         assert fast.V_g == slow.V_g and fast.evaluations == slow.evaluations

@@ -45,7 +45,7 @@ class TortugaSteering(CheckedSlave):
         start = lookup(self.lut, self.beta_d, self.rho_min)
         alpha = start
         if self.refine:
-            result = solve(self.beta_d, self.rho_min, start, TortugaParams())
+            result = solve(self.beta_d, self.rho_min, start, p=TortugaParams())
             if result.feasible:
                 alpha = result.alpha
             else:

@@ -131,7 +131,7 @@ def best_configurations(beta, rho_mins=RHO_MINS, step_deg=1.0, p=TortugaParams()
     return result
 
 
-def generate(step_deg=1.0, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_MINS, progress=True, fill=True):
+def generate(step_deg=1.0, *, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=RHO_MINS, progress=True, fill=True):
     """The LUT over beta_d in [0, 90] deg and rho_min: a dict of arrays (see `save`). With
     `fill`, a cell with no feasible configuration on the grid is filled and named in the table's
     "filled" list: first a search of that beta_d on the 1-degree grid, then `fill_cell`;
@@ -181,7 +181,7 @@ def fill_cell(alpha, v_g, betas_deg, k, r, rho_min, p):
     best = None
     for other in sorted(np.flatnonzero(np.isfinite(v_g[:, r])), key=lambda j: abs(betas_deg[j] - betas_deg[k])):
         start = alpha[other, r] + (beta - np.deg2rad(betas_deg[other]))
-        result = solve(beta, rho_min, start, p)
+        result = solve(beta, rho_min, start, p=p)
         if result.feasible and feasible(result.alpha, beta, rho_min, p)[1] and (best is None or result.V_g > best[1]):
             best = (np.asarray(result.alpha), float(result.V_g))
     if best is None:

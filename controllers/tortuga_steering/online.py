@@ -126,7 +126,7 @@ def gradients(alpha, beta, rho_min, p):
     return -dV_g, np.array([d_err, -d_err, d_torque, -d_torque, -d_rho])
 
 
-def solve(beta, rho_min, start, p=TortugaParams(), algorithm="cobyla", xtol=1e-7, maxeval=2000, maxtime=None,
+def solve(beta, rho_min, start, *, p=TortugaParams(), algorithm="cobyla", xtol=1e-7, maxeval=2000, maxtime=None,
           seed=0):
     """Maximise V_g over alpha subject to problem (11)'s constraints, from `start` (rad).
 

@@ -65,7 +65,7 @@ def compiled_kernel(law_name, substeps):
     return cached_kernel_module(KERNEL_TEMPLATE, f"batch_{law_name}_{substeps}", namespace, sources).kernel
 
 
-def simulate_batch(law, ic, coeffs, setup=HomingSetup(), plant=MedusaParams(), power=PowerParams()):
+def simulate_batch(law, ic, coeffs, *, setup=HomingSetup(), plant=MedusaParams(), power=PowerParams()):
     """Run N closed loops; returns an (N, 4) array of J_ISE, J_E, i_first, i_stay.
 
     ic: (N, 6) or (6,) initial states; coeffs: (N, k) or (k,) law coefficients (theta for

@@ -19,7 +19,7 @@ from seacosim.orchestration.homing.results import run_homing_system
 RUNS = (("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95))
 
 
-def run_demo(output="results", setup=HomingSetup(), fmu_dir=DEFAULT_FMUS):
+def run_demo(output="results", *, setup=HomingSetup(), fmu_dir=DEFAULT_FMUS):
     output = Path(output)
     output.mkdir(parents=True, exist_ok=True)
     csv_path, png_path = output / "medusa_fourier.csv", output / "medusa_fourier.png"
@@ -34,8 +34,8 @@ def homing_table(output, setup):
     rows, curves = [], {}
     for law, lam in RUNS:
         coeffs = law_coefficients(law, lam)
-        costs = simulate_batch(law, CHI0_WORST, coeffs, setup)[0]
-        _, trajectory = simulate_one(law, CHI0_WORST, coeffs, setup)
+        costs = simulate_batch(law, CHI0_WORST, coeffs, setup=setup)[0]
+        _, trajectory = simulate_one(law, CHI0_WORST, coeffs, setup=setup)
         label = "switching (reference)" if lam is None else f"Fourier, lambda = {lam:.2f}"
         row = {"law": label, **summary(costs, setup, lam)}
         if lam is not None:

@@ -56,7 +56,7 @@ def sample_initial_conditions(n, seed):
     return ics
 
 
-def j_max(thetas, lam, ics, setup=HomingSetup(), map_fn=map, chunk=64):
+def j_max(thetas, lam, ics, *, setup=HomingSetup(), map_fn=map, chunk=64):
     """J_max(theta) = max over the initial conditions of J_Tot (eq. 22), for each row of thetas.
 
     The population times initial conditions runs as batch-engine calls of `chunk` thetas each,
@@ -70,7 +70,7 @@ def j_max(thetas, lam, ics, setup=HomingSetup(), map_fn=map, chunk=64):
 def _j_max_chunk(job):
     thetas, lam, ics, setup = job
     n_ics = len(ics)
-    out = simulate_batch("fourier", np.tile(ics, (len(thetas), 1)), np.repeat(thetas, n_ics, axis=0), setup)
+    out = simulate_batch("fourier", np.tile(ics, (len(thetas), 1)), np.repeat(thetas, n_ics, axis=0), setup=setup)
     return total_cost(out[:, 0], out[:, 1], lam).reshape(len(thetas), n_ics).max(axis=1)
 
 
@@ -88,7 +88,7 @@ class _Run(NamedTuple):
     seed_J_max: float
 
 
-def optimise(settings, seed_theta=None, checkpoint=None, map_fn=map, progress=print, setup=HomingSetup()):
+def optimise(settings, *, seed_theta=None, checkpoint=None, map_fn=map, progress=print, setup=HomingSetup()):
     """Run (or resume from `checkpoint`) the GA; returns a Result.
 
     settings.generations counts all generations, those of the checkpoint included: a checkpoint
@@ -109,7 +109,7 @@ def _optimise(settings, seed_theta, checkpoint, map_fn, progress, setup):
         population = algorithm.ask()
         if population is None:  # mating found only duplicates of the population: pymoo ends the run
             break
-        population.set("F", j_max(population.get("X"), settings.lam, ics, setup, map_fn)[:, None])
+        population.set("F", j_max(population.get("X"), settings.lam, ics, setup=setup, map_fn=map_fn)[:, None])
         algorithm.tell(infills=population)
         history.append(float(algorithm.opt.get("F")[0, 0]))
         if checkpoint:
@@ -125,7 +125,7 @@ def _start(settings, seed_theta, ics, setup, map_fn):
     seed_J = np.nan
     if seed_theta is not None:
         initial[0] = np.clip(seed_theta, LOWER, UPPER)
-        seed_J = float(j_max(initial[:1], settings.lam, ics, setup, map_fn)[0])
+        seed_J = float(j_max(initial[:1], settings.lam, ics, setup=setup, map_fn=map_fn)[0])
     return _Run(_ga(settings, initial), [], seed_J)
 
 

@@ -45,12 +45,13 @@ def checkpoint_path(folder, lam):
 def design_task(job):
     """One lambda's GA, resumed from its checkpoint if there is one: (lambda, theta, J_max, generations)."""
     lam, settings, seed_b8, folder = job
-    result = optimise(settings._replace(lam=lam), theta_for_lambda(lam) if seed_b8 else None,
-                      checkpoint_path(folder, lam), progress=lambda line: print(f"lambda {lam!r}: {line}", flush=True))
+    result = optimise(settings._replace(lam=lam), seed_theta=theta_for_lambda(lam) if seed_b8 else None,
+                      checkpoint=checkpoint_path(folder, lam),
+                      progress=lambda line: print(f"lambda {lam!r}: {line}", flush=True))
     return lam, result.theta, result.J_max, result.generations
 
 
-def design_all(lambdas, settings, folder, pool, seed_b8=False, output="coefficients.csv"):
+def design_all(lambdas, *, settings, folder, pool, seed_b8=False, output="coefficients.csv"):
     """Run every lambda's GA on `pool`; write one coefficient table with a row per lambda.
     Returns {lambda: (theta, J_max, generations)}."""
     Path(folder).mkdir(parents=True, exist_ok=True)

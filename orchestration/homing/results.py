@@ -9,9 +9,9 @@ from seacosim.orchestration.system import SystemFileError
 from seacosim.orchestration.homing.metrics import reach_times
 
 
-def run_homing_system(system_path, sets=(), plot=None, R_f=5.0, **run_options):
+def run_homing_system(system_path, *, sets=(), plot=None, R_f=5.0, **run_options):
     """Run a system (`cosim.run_system`) and `evaluate` it."""
-    return evaluate(run_system(system_path, sets, **run_options), plot, R_f)
+    return evaluate(run_system(system_path, sets=sets, **run_options), plot, R_f)
 
 
 def evaluate(result, plot=None, R_f=5.0):

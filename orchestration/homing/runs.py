@@ -32,7 +32,7 @@ def parse_initial_condition(text):
     return tuple(float(v) for v in validate_initial_state(values + [0.0] * (6 - len(values))))
 
 
-def simulate_one(law, ic, coeffs, setup=HomingSetup(), plant=MedusaParams(), power=PowerParams(), record=True):
+def simulate_one(law, ic, coeffs, *, setup=HomingSetup(), plant=MedusaParams(), power=PowerParams(), record=True):
     """One closed loop on the plain-Python reference path.
 
     Returns (costs, trajectory): costs = (J_ISE, J_E, i_first, i_stay); trajectory is an

@@ -79,7 +79,7 @@ def residuals(p, reading="paper:physical", step_deg=1.0, tolerance_deg=None):
     p = p._replace(rho_reading=rho_reading)
     if tolerance_deg is not None:
         p = p._replace(direction_tol=np.deg2rad(tolerance_deg))
-    table = generate(step_deg, p, progress=False, fill=False)  # an empty cell is a residual of its own
+    table = generate(step_deg, p=p, progress=False, fill=False)  # an empty cell is a residual of its own
     gains = table[GAIN_COLUMNS[gain_name]]
     angles, gain_residuals = {}, {}
     for beta_deg, rows in TABLE_1.items():
@@ -100,13 +100,13 @@ def residuals(p, reading="paper:physical", step_deg=1.0, tolerance_deg=None):
     for beta_deg, paper in TABLE_2.items():
         beta = np.deg2rad(beta_deg)
         start = published[0.0 if beta_deg <= 5 else 10.0]
-        table2[beta_deg] = _wrap_deg(np.rad2deg(solve(beta, 1.0, start, p).alpha)[PAPER_ORDER] - paper)
+        table2[beta_deg] = _wrap_deg(np.rad2deg(solve(beta, 1.0, start, p=p).alpha)[PAPER_ORDER] - paper)
         try:
             start = lookup(table, beta, 1.0)
         except IndexError:  # no row with a configuration at rho_min = 1
             table2_from_lut[beta_deg] = np.full(4, MISSING)
             continue
-        table2_from_lut[beta_deg] = _wrap_deg(np.rad2deg(solve(beta, 1.0, start, p).alpha)[PAPER_ORDER] - paper)
+        table2_from_lut[beta_deg] = _wrap_deg(np.rad2deg(solve(beta, 1.0, start, p=p).alpha)[PAPER_ORDER] - paper)
     mean = 100 * np.nanmean(gains) - MEAN_GAIN if np.any(np.isfinite(gains)) else MISSING
     return Residuals(angles, gain_residuals, table2, table2_start, table2_from_lut, float(mean))
 

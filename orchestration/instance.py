@@ -1,0 +1,136 @@
+"""One FMU instance of a system's component, over fmpy's FMI 2.0 and FMI 3.0 APIs (an FMI 3.0
+FMU is driven through `fmi3_driver.Fmi3Driver`, which takes the FMI 2.0 calls), with its log;
+and RunError, which names the FMU, the time and the status of a failed call."""
+
+import shutil
+import sys
+from ctypes import byref
+
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.logging import addLoggerProxy
+
+from seacosim.orchestration import workdirs
+from seacosim.orchestration.fmi3_driver import Fmi3Driver
+from seacosim.orchestration.system import SystemFileError, value_type
+
+STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
+
+
+class RunError(RuntimeError):
+    def __init__(self, component, time, status, log):
+        detail = "; ".join(log[-3:]) if log else "no message"
+        super().__init__(f"FMU {component} failed at t = {time:g} s with status {STATUS.get(status, status)}: {detail}")
+        self.component, self.time, self.status = component, time, status
+
+
+class Instance:
+    """One FMU instance of a component, with its variables, outputs and log."""
+
+    def __init__(self, component):
+        self.name = component.name
+        self.model = component.model
+        self.variables = {v.name: v for v in self.model.modelVariables}
+        self.outputs = [v for v in self.model.modelVariables if v.causality == "output"]
+        self.output_vrs = [v.valueReference for v in self.outputs]
+        # each variable's type as SSP names it (FMI 3.0's Float64 is a Real), and the outputs read
+        # each step split by the call that reads them, worked out once
+        self._kinds = {v.name: value_type(v) for v in self.model.modelVariables}
+        reals = [v for v in self.outputs if self._kinds[v.name] == "Real"]
+        others = [v for v in self.outputs if self._kinds[v.name] != "Real"]
+        self._output_calls = [([v.name for v in group], [v.valueReference for v in group]) for group in (reals, others)]
+        self.log = []
+        self.unzipdir = workdirs.extract(component.fmu, "fmu", SystemFileError, "FMU")  # removed when freed
+        fmi3 = self.model.fmiVersion.startswith("3")
+        self.fmu = (Fmi3Driver if fmi3 else FMU2Slave)(
+            guid=self.model.guid,
+            unzipDirectory=self.unzipdir,
+            modelIdentifier=self.model.coSimulation.modelIdentifier,
+            instanceName=component.name,
+        )
+        _INSTANCES[self.name] = self
+        try:
+            if fmi3:  # FMI 3.0's logger is no variadic C call: one per instance, no routing
+                self.fmu.instantiate(self.record)
+            else:
+                self.fmu.instantiate(callbacks=_callbacks(), loggingOn=True)
+        except Exception:  # fmpy raises a plain Exception when the instantiation returns NULL
+            _INSTANCES.pop(self.name, None)
+            shutil.rmtree(self.unzipdir, ignore_errors=True)
+            call = "fmi3InstantiateCoSimulation" if fmi3 else "fmi2Instantiate"
+            raise RunError(self.name, 0.0, 3, self.log or [f"{call} returned NULL"]) from None
+
+    def record(self, status, text):
+        self.log.append(f"[{STATUS.get(status, status)}] {text}")
+        if status >= 1:  # stderr: stdout may be a JSON result
+            print(f"{self.name}: [{STATUS.get(status, status)}] {text}", file=sys.stderr)
+
+    def set(self, names, values):
+        by_type = {}
+        for name, value in zip(names, values):
+            kind = self._kinds[name]
+            by_type.setdefault(kind, ([], []))
+            by_type[kind][0].append(self.variables[name].valueReference)
+            by_type[kind][1].append(value)
+        for kind, (vrs, vals) in by_type.items():
+            if kind == "Real":
+                self.fmu.setReal(vrs, [float(v) for v in vals])
+            elif kind in ("Integer", "Enumeration"):
+                self.fmu.setInteger(vrs, [int(float(v)) for v in vals])
+            elif kind == "Boolean":
+                self.fmu.setBoolean(vrs, [str(v).lower() in ("1", "true") for v in vals])
+            elif kind == "String":
+                self.fmu.setString(vrs, [str(v) for v in vals])
+            else:
+                raise SystemFileError(f"component {self.name}: variables of type {kind} are not supported")
+
+    def get_outputs(self):
+        (reals, real_vrs), (ints, int_vrs) = self._output_calls
+        values = dict(zip(reals, self.fmu.getReal(real_vrs)))
+        if ints:
+            values.update(zip(ints, self.fmu.getInteger(int_vrs)))
+        return values
+
+    def free(self):
+        try:
+            self.fmu.terminate()
+        except FMICallException:
+            pass
+        self.fmu.freeInstance()
+        _INSTANCES.pop(self.name, None)
+        shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+# fmpy's native proxy, which formats the variadic C logger call, holds one Python logger for
+# the process: it routes each message to its Instance by the instance name the FMU passes.
+_INSTANCES = {}
+_CALLBACKS = []
+
+
+def _route(env, instance_name, status, category, message):
+    name = instance_name.decode(errors="replace") if instance_name else ""
+    text = message.decode(errors="replace") if message else ""
+    target = _INSTANCES.get(name)
+    if target is not None:
+        target.record(status, text)
+    else:
+        print(f"{name}: [{STATUS.get(status, status)}] {text}", file=sys.stderr)
+
+
+def _callbacks():
+    if not _CALLBACKS:
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(_route)
+        callbacks.allocateMemory = defaultCallbacks.allocateMemory
+        callbacks.freeMemory = defaultCallbacks.freeMemory
+        addLoggerProxy(byref(callbacks))
+        _CALLBACKS.append(callbacks)
+    return _CALLBACKS[0]
+
+
+def call(instance, t, fn, *args, **kwargs):
+    """fn(*args, **kwargs) of `instance` at time t; RunError if the FMU refuses it."""
+    try:
+        return fn(*args, **kwargs)
+    except FMICallException as error:
+        raise RunError(instance.name, t, error.status, instance.log) from None
