@@ -30,6 +30,7 @@ import ast
 import hashlib
 import importlib.util
 import json
+import os
 import re
 import sys
 import sysconfig
@@ -47,6 +48,8 @@ DEFAULT_OUTPUT = Path("build") / "fmus"
 SYSTEMS_OUTPUT = Path("build") / "systems"
 VERSIONS = (2, 3)
 COMPILED_CACHE = ".compiled"  # in the FMI 2.0 output folder: the compiled kernels of earlier builds
+# or this folder instead, shared by builds into any output folder (a test suite's, a CI's)
+COMPILED_CACHE_ENV = "SEACOSIM_COMPILED_CACHE"
 # per FMI version: the builder's package, and where the Linux binary goes in the FMU
 PYTHONFMU = {2: "pythonfmu", 3: "pythonfmu3"}
 PLATFORM = {2: "linux64", 3: "x86_64-linux"}
@@ -189,7 +192,8 @@ def build_fmu(name, *, output=DEFAULT_OUTPUT, fmi=2, self_contained=False, level
     FmuBuilder = importlib.import_module(f"{PYTHONFMU[fmi]}.builder").FmuBuilder
 
     component = COMPONENTS[name]
-    files = {**bundle_files(name, fmi), **compiled_files(name, level=level, cache=Path(output) / COMPILED_CACHE)}
+    cache = Path(os.environ.get(COMPILED_CACHE_ENV) or Path(output) / COMPILED_CACHE)
+    files = {**bundle_files(name, fmi), **compiled_files(name, level=level, cache=cache)}
     digest = bundle_hash(name, files, fmi)
     package = f"seacosim_{name.lower()}_{digest}"
     output = output_folder(output, fmi)

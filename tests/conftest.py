@@ -1,3 +1,6 @@
+import os
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -5,6 +8,20 @@ import pytest
 
 from seacosim.controllers.fourier_homing.coefficients import load_table
 from seacosim.orchestration.homing.runs import CHI0_WORST
+
+
+def pytest_configure(config):
+    # one folder of compiled kernels for every build of the run, in this process and the ones it
+    # starts (a fresh venv's, a sandbox's): MpcHoming's prediction is compiled once, not per build
+    if "SEACOSIM_COMPILED_CACHE" not in os.environ:
+        config._seacosim_compiled = tempfile.mkdtemp(prefix="seacosim_compiled_")
+        os.environ["SEACOSIM_COMPILED_CACHE"] = config._seacosim_compiled
+
+
+def pytest_unconfigure(config):
+    folder = getattr(config, "_seacosim_compiled", None)
+    if folder:
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 @pytest.fixture(scope="session")

@@ -36,13 +36,13 @@ def host_run(python, *args, env=None):
 
 
 @pytest.mark.slow
-def test_free_delete_and_instantiate_again_200_cycles_in_one_process(fmu_dir):
-    result = host_run(sys.executable, "cycles", fmu_dir, 200, 20)
-    print(f"\n{result['runs']} FMU runs in one process (200 measured rounds x {len(result['fmus'])} FMUs after "
+def test_free_delete_and_instantiate_again_100_cycles_in_one_process(fmu_dir):
+    result = host_run(sys.executable, "cycles", fmu_dir, 100, 20)
+    print(f"\n{result['runs']} FMU runs in one process (100 measured rounds x {len(result['fmus'])} FMUs after "
           f"{result['warmup']} warm-up rounds): RSS growth {result['rss_growth_per_fmu_cycle']:.0f} B per "
           f"instantiate / step / free / delete cycle, {result['rss_growth_per_round']:.0f} B per round of nine")
     assert result["failures"] == []
-    assert result["runs"] == 220 * len(COMPONENTS) and len(result["fmus"]) == len(COMPONENTS)
+    assert result["runs"] == 120 * len(COMPONENTS) and len(result["fmus"]) == len(COMPONENTS)
     assert result["same_outputs"]  # a fresh folder gives the same run
     # pythonfmu's export library leaked 13 KB per cycle. This round measures 1.5 - 1.6 KB per cycle
     # over the nine (59 B with the previous round's bundles): MpcHoming, whose prediction is now

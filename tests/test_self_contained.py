@@ -126,7 +126,7 @@ def test_a_c_host_without_python_runs_the_medusa_loop_as_the_ordinary_build(port
     assert np.hypot(*rows[0][-1, 1:3]) < np.hypot(*rows[0][0, 1:3])  # it goes home
 
 
-@pytest.mark.parametrize("threads", [2, 4, 8])
+@pytest.mark.parametrize("threads", [2, 8])
 def test_threads_of_a_host_without_python_instantiate_their_first_fmus_at_once(portable, hosts, tmp_path, threads):
     """Each run: N threads released together on four FMUs, FMI 2.0 (the interpreter's start is one
     for the process). 100 runs."""

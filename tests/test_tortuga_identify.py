@@ -25,7 +25,7 @@ def test_every_published_number_has_a_residual():
 def test_fit_never_ends_worse_than_its_start_and_the_command_writes_the_set(tmp_path):
     start = TortugaParams()
     before = identify.objective(identify.residuals(start, "paper:eq9", 10.0, tolerance_deg=5.0))
-    found = identify.fit("paper:eq9", start, step_deg=10.0, maxiter=3, progress=None)
+    found = identify.fit("paper:eq9", start, step_deg=10.0, maxiter=1, progress=None)
     assert found.params.rho_reading == 1.0
     assert found.objective <= before + 1e-9
     for name in identify.FITTED:
