@@ -12,7 +12,7 @@ from seacosim.controllers.fourier_homing.coefficients import TABLE_B8
 from seacosim import interrupts
 from seacosim.outputs import PLOT_SUFFIXES, output_path
 from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, MAX_STEPS, MAX_SUBSTEPS
-from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions
 from seacosim.orchestration.homing.closed_loop import HomingSetup
 
 FAILED = {"starboard": FAILED_STARBOARD, "port": FAILED_PORT}
@@ -34,16 +34,9 @@ def setup_from_args(args):
     n_steps = round(args.tf / args.dt)
     if n_steps < 1 or abs(n_steps * args.dt - args.tf) > 1e-9 * max(1.0, args.tf):
         raise ValueError(f"T_f (--tf {args.tf}) must be a positive multiple of dT (--dt {args.dt})")
-    return HomingSetup(
-        dT=args.dt,
-        n_steps=n_steps,
-        substeps=args.substeps,
-        failed_thruster=FAILED[args.failed],
-        fault_time=args.fault_time,
-        current_x=args.current_x,
-        current_y=args.current_y,
-        R_f=args.R_f,
-    )
+    conditions = PlantConditions(substeps=args.substeps, failed_thruster=FAILED[args.failed],
+                                 fault_time=args.fault_time, current_x=args.current_x, current_y=args.current_y)
+    return HomingSetup(dT=args.dt, n_steps=n_steps, conditions=conditions, R_f=args.R_f)
 
 
 def cmd_simulate(args):

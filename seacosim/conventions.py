@@ -27,6 +27,14 @@ def saturate(a, a_min, a_max):
     return np.minimum(a_max, np.maximum(a_min, a))
 
 
+# the plants' explicit Euler sub-steps per communication step
+SUBSTEPS = param("", "explicit Euler sub-steps per communication step", min=1, max=MAX_SUBSTEPS, integer=True)
+
+
+class Substeps(NamedTuple):
+    substeps: SUBSTEPS = 1
+
+
 # the command bounds of eq. 17, which a plant's parameters and a homing law's share
 A_MIN = param("%", "lower command bound (eq. 17)", min=-100.0, max=100.0)
 A_MAX = param("%", "upper command bound (eq. 17)", min=-100.0, max=100.0)

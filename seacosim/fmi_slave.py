@@ -80,7 +80,8 @@ def parameter_ports(params_type, names=None):
     defaults as start values; `names` picks and orders a subset."""
     meta, defaults = metadata(params_type), params_type()
     return tuple(Port(name, PARAMETER, meta[name].unit, meta[name].description, getattr(defaults, name),
-                      min=meta[name].min, max=meta[name].max) for name in (names or params_type._fields))
+                      min=meta[name].min, max=meta[name].max, integer=meta[name].integer, tunable=meta[name].tunable)
+                 for name in (names or meta))
 
 
 def _kind(port):
@@ -249,7 +250,7 @@ class CheckedSlave:
         if port.kind == OUTPUT:
             return kind(port.name, causality=self.CAUSALITY.output, variability=self.VARIABILITY[variability],
                         initial=self.INITIAL.calculated, description=port.description,
-                        getter=lambda: self.outputs()[port.name])
+                        getter=lambda: self._evaluate([port])[port.name])
         return kind(port.name, causality=self.CAUSALITY[port.kind], variability=self.VARIABILITY[variability],
                     start=port.start, description=port.description, getter=lambda: getattr(self, port.name),
                     setter=lambda value: self._set(port, value))

@@ -5,7 +5,7 @@ those parameters are derived from it (`fmi_slave.parameter_ports`).
     class MedusaParams(NamedTuple):
         X_u: param("kg/s", "linear surge damping coefficient X_u (Table 2)", max=0.0) = -0.2
 
-The tuples stay plain NamedTuples of floats: numba, numpy and the FMUs see only the values.
+The tuples stay plain NamedTuples of numbers: numba, numpy and the FMUs see only the values.
 """
 
 from typing import Annotated, NamedTuple, Optional, get_type_hints
@@ -16,14 +16,17 @@ class Meta(NamedTuple):
     description: str
     min: Optional[float] = None
     max: Optional[float] = None
+    integer: bool = False  # an FMI Integer (a count, a code)
+    tunable: bool = False  # may change between steps (a scenario's events)
 
 
-def param(unit, description, min=None, max=None):
-    """The annotation of one float parameter."""
-    return Annotated[float, Meta(unit, description, min, max)]
+def param(unit, description, min=None, max=None, *, integer=False, tunable=False):
+    """The annotation of one parameter (a float unless `integer`)."""
+    return Annotated[int if integer else float, Meta(unit, description, min, max, integer, tunable)]
 
 
 def metadata(params_type):
-    """{field: Meta} of an annotated parameter NamedTuple."""
+    """{field: Meta} of the annotated fields of a parameter NamedTuple."""
     hints = get_type_hints(params_type, include_extras=True)
-    return {name: next(m for m in hints[name].__metadata__ if isinstance(m, Meta)) for name in params_type._fields}
+    return {name: meta for name in params_type._fields
+            for meta in getattr(hints[name], "__metadata__", ()) if isinstance(meta, Meta)}

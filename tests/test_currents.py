@@ -8,10 +8,11 @@ from seacosim.orchestration.homing.runs import V_F
 from seacosim.orchestration.homing.metrics import reach_times
 
 POINT_A = (-86.0, -19.0, np.pi / 2, 0.0, 0.0, 0.0)
+DRIFT = HomingSetup().conditions._replace(current_y=-0.5 * V_F)  # the failed starboard thruster, the current
 
 
 def test_every_fourier_law_reaches_5_m_under_half_v_f_current(table_b8):
-    setup = HomingSetup(current_y=-0.5 * V_F, R_f=5.0)
+    setup = HomingSetup(conditions=DRIFT, R_f=5.0)
     lams = sorted(table_b8)
     out = simulate_batch("fourier", POINT_A, [table_b8[lam] for lam in lams], setup=setup)
     times = {lam: reach_times(row[2], row[3], setup.n_steps, setup.dT) for lam, row in zip(lams, out)}
@@ -23,5 +24,5 @@ def test_every_fourier_law_reaches_5_m_under_half_v_f_current(table_b8):
 
 def test_current_changes_the_run(table_b8):
     calm = simulate_batch("fourier", POINT_A, table_b8[0.5])
-    drift = simulate_batch("fourier", POINT_A, table_b8[0.5], setup=HomingSetup(current_y=-0.5 * V_F))
+    drift = simulate_batch("fourier", POINT_A, table_b8[0.5], setup=HomingSetup(conditions=DRIFT))
     assert abs(drift[0, 0] / calm[0, 0] - 1) > 1e-3

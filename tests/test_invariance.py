@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from seacosim.conventions import FAILED_PORT
+from seacosim.fmus.medusa_plant.model import PlantConditions
 from seacosim.orchestration.homing.closed_loop import HomingSetup
 from seacosim.orchestration.homing.laws import law_coefficients
 from seacosim.orchestration.homing.runs import simulate_one
@@ -31,7 +32,7 @@ def test_failed_portside_mirrors_failed_starboard(law, lam, chi0w):
     coeffs = law_coefficients(law, lam)
     costs, starboard = simulate_one(law, chi0w, coeffs, setup=HomingSetup(n_steps=6000))
     mirror_ic = chi0w * [1, -1, -1, 1, -1, -1]
-    mirror_costs, port = simulate_one(law, mirror_ic, coeffs, setup=HomingSetup(n_steps=6000, failed_thruster=FAILED_PORT))
+    mirror_costs, port = simulate_one(law, mirror_ic, coeffs, setup=HomingSetup(n_steps=6000, conditions=PlantConditions(failed_thruster=FAILED_PORT)))
     # columns: time x y psi u v r a_port a_starboard P E
     assert port[:, [1, 4]] == pytest.approx(starboard[:, [1, 4]], rel=1e-9, abs=1e-9)
     assert port[:, [2, 3, 5, 6]] == pytest.approx(-starboard[:, [2, 3, 5, 6]], rel=1e-9, abs=1e-9)

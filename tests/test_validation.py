@@ -23,7 +23,7 @@ IC = (70.26, 70.26, 5.14, 0, 0, 0)
     [
         ({"setup": HomingSetup(dT=0.0)}, "dT"),
         ({"setup": HomingSetup(dT=-0.1)}, "dT"),
-        ({"setup": HomingSetup(substeps=0)}, "substeps"),
+        ({"setup": HomingSetup(conditions=HomingSetup().conditions._replace(substeps=0))}, "substeps"),
         ({"setup": HomingSetup(R_f=math.nan)}, "R_f"),
         ({"plant": MedusaParams(a_min=50.0, a_max=-50.0)}, "a_min"),
         ({"plant": MedusaParams(K=math.inf)}, "K"),

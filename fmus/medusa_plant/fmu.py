@@ -1,6 +1,6 @@
 """MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI co-simulation ports (FMI 2.0 and 3.0)."""
 
-from seacosim.conventions import FAILED_NONE, FAILED_PORT, MAX_SUBSTEPS, saturate
+from seacosim.conventions import FAILED_STARBOARD, saturate
 from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from seacosim.connectors import (CURRENT, MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK, POSITION, THRUSTER_COMMANDS, VELOCITY,
                                  inputs, outputs)
@@ -19,12 +19,9 @@ class MedusaPlant(CheckedSlave):
         Port("u0", PARAMETER, "m/s", "initial surge speed"),
         Port("v0", PARAMETER, "m/s", "initial sway speed"),
         Port("r0", PARAMETER, "rad/s", "initial yaw rate"),
-        Port("failed_thruster", PARAMETER, "", "failed stern thruster: 0 none, 1 starboard, 2 port (tunable)", 1,
-             min=FAILED_NONE, max=FAILED_PORT, integer=True, tunable=True),
-        Port("fault_time", PARAMETER, "s", "time from which the failed thruster produces no thrust (tunable)",
-             tunable=True),
-        Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1,
-             max=MAX_SUBSTEPS, integer=True),
+        # the paper's case by default: the starboard thruster failed from t = 0
+        *(port._replace(start=FAILED_STARBOARD) if port.name == "failed_thruster" else port
+          for port in parameter_ports(PlantConditions, ("failed_thruster", "fault_time", "substeps"))),
     ) + parameter_ports(MedusaParams)
 
     def initialize(self):

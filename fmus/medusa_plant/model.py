@@ -13,18 +13,20 @@ from typing import NamedTuple
 
 import numpy as np
 
-from seacosim.conventions import A_LIMIT, A_MAX, A_MIN, FAILED_NONE, FAILED_PORT, FAILED_STARBOARD, saturate
+from seacosim.conventions import A_LIMIT, A_MAX, A_MIN, FAILED_NONE, FAILED_PORT, FAILED_STARBOARD, SUBSTEPS, saturate
 from seacosim.jit import jitable
 from seacosim.parameters import param
 
 
 
 class PlantConditions(NamedTuple):
-    """What a step of the plant needs besides its state, commands and constants."""
+    """What a step of the plant needs besides its state, commands and constants (the current:
+    the plant's inputs `connectors.CURRENT`)."""
 
-    substeps: int = 1  # explicit Euler sub-steps per dT
-    failed_thruster: int = FAILED_NONE  # 0 none, 1 starboard, 2 port
-    fault_time: float = 0.0  # s, from which the failed thruster gives no thrust
+    substeps: SUBSTEPS = 1
+    failed_thruster: param("", "failed stern thruster: 0 none, 1 starboard, 2 port (tunable)", FAILED_NONE,
+                           FAILED_PORT, integer=True, tunable=True) = FAILED_NONE
+    fault_time: param("s", "time from which the failed thruster produces no thrust (tunable)", tunable=True) = 0.0
     current_x: float = 0.0  # m/s, constant current along the inertial x axis
     current_y: float = 0.0  # m/s
 

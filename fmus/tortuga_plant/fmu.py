@@ -1,9 +1,9 @@
 """TortugaPlant FMU: the horizontal 3-DOF Tortuga model of model.py behind FMI ports."""
 
 from seacosim.fmus.tortuga_plant.model import TortugaPlantParams, step
-from seacosim.conventions import MAX_SUBSTEPS
+from seacosim.conventions import Substeps
 from seacosim.connectors import BODY_FORCE, CURRENT, POSITION, VELOCITY, inputs, outputs
-from seacosim.fmi_slave import CheckedSlave, PARAMETER, Port, parameter_ports
+from seacosim.fmi_slave import CheckedSlave, parameter_ports
 
 
 
@@ -12,9 +12,7 @@ class TortugaPlant(CheckedSlave):
     ports = (
         *inputs(BODY_FORCE + CURRENT),
         *outputs(POSITION + VELOCITY),
-        Port("substeps", PARAMETER, "", "explicit Euler sub-steps per communication step", 1, min=1,
-             max=MAX_SUBSTEPS, integer=True),
-    ) + parameter_ports(TortugaPlantParams)
+    ) + parameter_ports(Substeps) + parameter_ports(TortugaPlantParams)
 
     def advance(self, t, h):
         params = self.values_of(TortugaPlantParams)

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from seacosim.conventions import saturate
-from seacosim.fmus.medusa_plant.model import MedusaParams, step
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
 from seacosim.jit import cached_kernel_module, numba_enabled, source_files
 from seacosim.orchestration.homing.closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
@@ -54,7 +54,7 @@ def compiled_kernel(law_name, substeps):
     jit = numba.njit(error_model="numpy", inline="always")
     control, account, advance = make_loop_stages(law, jit)
     namespace = dict(
-        numba=numba, np=np, HomingSetup=HomingSetup, blade_angle_terms=blade_angle_terms, BLOCK=BLOCK,
+        numba=numba, np=np, HomingSetup=HomingSetup, PlantConditions=PlantConditions, blade_angle_terms=blade_angle_terms, BLOCK=BLOCK,
         STATE=STATE, OLD=OLD, COSTS=COSTS, COMMANDS=COMMANDS, COEFFS=COEFFS,
         control=control, account=account, advance=advance, n_coeffs=n_coeffs, substeps=substeps,
         coeffs_of=_row_getter(COEFFS, n_coeffs), state_of=_row_getter(STATE, 6),
@@ -82,8 +82,9 @@ def simulate_batch(law, ic, coeffs, *, setup=HomingSetup(), plant=MedusaParams()
         raise ValueError(f"the {law} law takes {LAWS[law].n_coefficients} coefficients, got {coeffs.shape[1]}")
     n = max(ic.shape[0], coeffs.shape[0])
     out = np.empty((-(-n // BLOCK), 4, BLOCK))
-    compiled_kernel(law, int(setup.substeps))(
-        _blocks(ic, n), _blocks(coeffs, n), typed(setup), typed(plant), typed(power), out
+    setup = typed(setup)
+    compiled_kernel(law, int(setup.conditions.substeps))(
+        _blocks(ic, n), _blocks(coeffs, n), _without_conditions(setup), setup.conditions, typed(plant), typed(power), out
     )
     return out.transpose(0, 2, 1).reshape(-1, 4)[:n]
 
@@ -96,7 +97,13 @@ def _blocks(rows, n):
     return np.ascontiguousarray(padded.reshape(n_blocks, BLOCK, -1).transpose(0, 2, 1))
 
 
+def _without_conditions(setup):
+    """The fields of a HomingSetup but its conditions, as a plain tuple (batch_kernel.kernel)."""
+    return tuple(value for name, value in zip(setup._fields, setup) if name != "conditions")
+
+
 def typed(params):
-    """Cast a parameter tuple to its declared field types, so numba compiles one signature."""
+    """Cast a parameter tuple (and the tuples it holds) to its declared field types, so numba
+    compiles one signature."""
     defaults = type(params)()
-    return type(params)(*(type(d)(v) for d, v in zip(defaults, params)))
+    return type(params)(*(typed(v) if isinstance(d, tuple) else type(d)(v) for d, v in zip(defaults, params)))

@@ -5,7 +5,7 @@ sub-steps) and imports the copy with the law's stages bound as its globals (`jit
 module`): numba caches module-level functions of a file, not closures, so the copy's compiled
 code is read back from disk by every later process instead of being compiled again.
 
-Globals bound by `batch.compiled_kernel`: numba, np, HomingSetup, blade_angle_terms, BLOCK,
+Globals bound by `batch.compiled_kernel`: numba, np, HomingSetup, PlantConditions, blade_angle_terms, BLOCK,
 the work-array rows STATE, OLD, COSTS, COMMANDS, COEFFS, the stages control, account, advance
 (`closed_loop.make_loop_stages`), the row getters coeffs_of, state_of, old_state_of, costs_of,
 n_coeffs and substeps (a compile-time constant, so that LLVM can vectorise the loops over a
@@ -21,9 +21,9 @@ block: they hold no loop of unknown length).
 # 5e-15, reach indices not at all. nnan/ninf promise no NaN or inf: the inputs are checked
 # finite before the call, and a diverging run still ends in NaN costs (a test).
 @numba.njit(error_model="numpy", fastmath=True, cache=True)
-def run_block(ic, coeffs, setup, plant, power, out):
+def run_block(ic, coeffs, setup, conditions, plant, power, out):
     """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
-    setup = HomingSetup(*(setup[:4] + (substeps,) + setup[5:]))
+    setup = HomingSetup(setup[0], setup[1], setup[2], setup[3], PlantConditions(substeps, *conditions[1:]), setup[4])
     angles = blade_angle_terms(power)
     # One work array of constant shape (rows STATE.. above). Constant strides let LLVM prove
     # that the lanes j do not overlap, so it vectorises each j loop across trajectories.
@@ -63,6 +63,8 @@ def run_block(ic, coeffs, setup, plant, power, out):
 
 
 @numba.njit(parallel=True, cache=True)
-def kernel(ic, coeffs, setup, plant, power, out):
+def kernel(ic, coeffs, setup, conditions, plant, power, out):
+    """`setup` is the HomingSetup without its conditions, which come apart: a parallel loop takes
+    no tuple that holds a tuple."""
     for b in numba.prange(ic.shape[0]):
-        run_block(ic[b], coeffs[b], setup, plant, power, out[b])
+        run_block(ic[b], coeffs[b], setup, conditions, plant, power, out[b])

@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from seacosim.conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD
-from seacosim.fmus.medusa_plant.model import applied_commands, step, thruster_alive
+from seacosim.fmus.medusa_plant.model import PlantConditions, applied_commands, step, thruster_alive
 from seacosim.fmus.thruster_power.model import blade_angle_terms, vehicle_power
 
 # columns of a recorded trajectory
@@ -32,11 +32,8 @@ class HomingSetup(NamedTuple):
     y_r: float = 0.0  # m
     dT: float = 0.1  # s, sampling period (paper 1 Table 2)
     n_steps: int = 16000  # n = T_f / dT
-    substeps: int = 1  # Euler sub-steps of the plant per dT
-    failed_thruster: int = FAILED_STARBOARD  # 1 starboard (the paper's case), 2 port
-    fault_time: float = 0.0  # s, the thruster fails from this time on
-    current_x: float = 0.0  # m/s, constant current in {I}
-    current_y: float = 0.0  # m/s
+    # the plant's sub-steps, failed thruster (the paper's case: starboard), fault time and current
+    conditions: PlantConditions = PlantConditions(failed_thruster=FAILED_STARBOARD)
     R_f: float = 5.0  # m, radius of the recovery neighbourhood Omega_r (eq. 15)
 
 
@@ -47,12 +44,15 @@ def validate_setup(setup, plant):
         raise ValueError(f"dT must be > 0, got {setup.dT}")
     if int(setup.n_steps) != setup.n_steps or setup.n_steps < 1:
         raise ValueError(f"n_steps (T_f / dT) must be a positive integer, got {setup.n_steps}")
-    if int(setup.substeps) != setup.substeps or setup.substeps < 1:
-        raise ValueError(f"substeps must be a positive integer, got {setup.substeps}")
-    if setup.failed_thruster not in (FAILED_NONE, FAILED_STARBOARD, FAILED_PORT):
-        raise ValueError(f"failed_thruster must be 0 (none), 1 (starboard) or 2 (port), got {setup.failed_thruster}")
-    for name in ("x_r", "y_r", "fault_time", "current_x", "current_y"):
+    conditions = setup.conditions
+    if int(conditions.substeps) != conditions.substeps or conditions.substeps < 1:
+        raise ValueError(f"substeps must be a positive integer, got {conditions.substeps}")
+    if conditions.failed_thruster not in (FAILED_NONE, FAILED_STARBOARD, FAILED_PORT):
+        raise ValueError(f"failed_thruster must be 0 (none), 1 (starboard) or 2 (port), got {conditions.failed_thruster}")
+    for name in ("x_r", "y_r"):
         _finite(name, getattr(setup, name))
+    for name in ("fault_time", "current_x", "current_y"):
+        _finite(name, getattr(conditions, name))
     _finite("R_f", setup.R_f)
     if not setup.R_f > 0:
         raise ValueError(f"R_f must be > 0, got {setup.R_f}")
@@ -98,7 +98,7 @@ def make_loop_stages(law, jit=identity):
     @jit
     def control(state, coeffs, setup, plant):
         x, y, psi, u, v, r = state
-        return law(x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.failed_thruster)
+        return law(x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.conditions.failed_thruster)
 
     @jit
     def account(i, state, costs, a_port, a_stbd, setup, plant, power, angles):
@@ -111,14 +111,15 @@ def make_loop_stages(law, jit=identity):
         R_f2 = setup.R_f * setup.R_f
         i_first = i_first + ((i_first < 0.0) & (d2 < R_f2)) * (i + 1.0)
         i_out = i_out + (d2 >= R_f2) * (i - i_out)
-        a_p, a_s = applied_commands(a_port, a_stbd, setup.failed_thruster, setup.fault_time, t, plant)
+        failed, fault_time = setup.conditions.failed_thruster, setup.conditions.fault_time
+        a_p, a_s = applied_commands(a_port, a_stbd, failed, fault_time, t, plant)
         P = vehicle_power(
             a_p,
             a_s,
             u,
             r,
-            thruster_alive(setup.failed_thruster, FAILED_PORT, setup.fault_time, t),
-            thruster_alive(setup.failed_thruster, FAILED_STARBOARD, setup.fault_time, t),
+            thruster_alive(failed, FAILED_PORT, fault_time, t),
+            thruster_alive(failed, FAILED_STARBOARD, fault_time, t),
             power,
             angles,
         )
@@ -129,7 +130,7 @@ def make_loop_stages(law, jit=identity):
 
     @jit
     def advance(i, state, a_port, a_stbd, setup, plant):
-        return step(state, a_port, a_stbd, i * setup.dT, setup.dT, setup, plant)  # setup has PlantConditions' fields
+        return step(state, a_port, a_stbd, i * setup.dT, setup.dT, setup.conditions, plant)
 
     return control, account, advance
 
