@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench fmus clean
+.PHONY: demo test test-fast bench fmus clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -19,8 +19,15 @@ demo: $(STAMP)
 fmus: $(STAMP)
 	$(BIN)/seacosim build $(if $(SELF_CONTAINED),--self-contained)
 
+# the compiled kernels FMUs carry go where `make fmus` keeps them: a second run compiles nothing
+TEST_ENV := SEACOSIM_COMPILED_CACHE=$(CURDIR)/build/fmus/.compiled
+
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(TEST_ENV) $(BIN)/python -m pytest -q --durations=5
+
+# every module, the slow tests left out (README: Two commands)
+test-fast: $(STAMP)
+	$(TEST_ENV) $(BIN)/python -m pytest -q -m "not slow" --durations=5
 
 bench: fmus
 	for script in bench/bench_*.py; do $(BIN)/python $$script || exit 1; done

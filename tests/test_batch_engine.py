@@ -22,7 +22,7 @@ def random_ics(n, seed):
     return ic
 
 
-@pytest.mark.parametrize("law, lam", RUNS)
+@pytest.mark.parametrize("law, lam", [RUNS[0], RUNS[1], *(pytest.param(*run, marks=pytest.mark.slow) for run in RUNS[2:])])
 def test_batch_equals_reference_path(law, lam, chi0w):
     coeffs = law_coefficients(law, lam)
     ics = np.vstack([chi0w, random_ics(BLOCK + 2, seed=1)])  # two blocks, the second partial

@@ -16,6 +16,7 @@ def test_benchmark_script_imports(script, monkeypatch):
     assert callable(namespace["main"])
 
 
+@pytest.mark.slow
 def test_the_bare_slaves_of_the_fmu_overhead_bench_run_the_same_model(tmp_path, fmu_dir, monkeypatch):
     """bench_thin_fmus compares the project's FMUs with bare pythonfmu slaves of the same model
     calls: stepped through the same FMI calls, both give the same outputs bit for bit."""

@@ -1,3 +1,4 @@
+import pytest
 """Compile once: the batch engine and the MPC prediction are read back from numba's on-disk
 cache by a later process, and a changed model source is a new cache entry, never a stale one."""
 
@@ -26,6 +27,7 @@ def _stats(setup):
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
+@pytest.mark.slow
 def test_a_second_process_reads_the_compiled_kernels_from_the_cache():
     for setup in (BATCH, MPC):
         _stats(setup)  # compiles, or already finds the cache of an earlier run

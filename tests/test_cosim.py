@@ -33,7 +33,8 @@ def system_copy(tmp_path, name, fmu_dir, edit=lambda text: text):
     return folder
 
 
-@pytest.mark.parametrize("law, lam", [("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95), ("switching", None)])
+@pytest.mark.parametrize("law, lam", [("fourier", 0.05), pytest.param("fourier", 0.50, marks=pytest.mark.slow),
+                                      pytest.param("fourier", 0.95, marks=pytest.mark.slow), ("switching", None)])
 def test_gauss_seidel_cosimulation_equals_batch_engine(law, lam, fmu_dir):
     system = "medusa_fourier" if law == "fourier" else "medusa_switching"
     sets = [f"Controller.lambda={lam}"] if lam is not None else []
@@ -80,6 +81,7 @@ def test_libcosim_runs_the_packed_archive_and_equals_jacobi(tmp_path, fmu_dir):
     assert J_ISE(theirs) == pytest.approx(J_ISE(ours), rel=1e-9)
 
 
+@pytest.mark.slow
 def test_jacobi_delays_the_controller_by_one_step(fmu_dir):
     system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
     columns, rows = run(system, algorithm=JACOBI, stop_time=100.0)

@@ -13,6 +13,7 @@ SETTINGS = GASettings(lam=0.0, population=4, generations=3, n_ics=2)
 QUIET = {"progress": lambda _: None}
 
 
+@pytest.mark.slow
 def test_two_dask_workers_do_every_lambda_once_with_the_sequential_rows(tmp_path):
     from dask.distributed import Client, LocalCluster
 

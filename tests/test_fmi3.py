@@ -162,6 +162,7 @@ def test_fmi3_systems_are_generated_from_their_fmi2_systems():
         assert sorted(p.name for p in SYSTEMS[name].glob("*.ssv")) == sorted(p.name for p in SYSTEMS[name + TWIN_SUFFIX].glob("*.ssv"))
 
 
+@pytest.mark.slow
 def test_fmi3_homing_system_equals_the_batch_engine(fmu_dir):
     cosim = run_homing_system("medusa_fourier_fmi3", sets=["Controller.lambda=0.5"], fmu_dir=fmu_dir)
     batch = simulate_batch("fourier", CHI0_WORST, law_coefficients("fourier", 0.5))[0]

@@ -50,6 +50,7 @@ def scenario(tmp_path, text):
     return str(path)
 
 
+@pytest.mark.slow
 def test_served_controller_at_50_times_real_time_equals_the_jacobi_run(controller, fmu_dir, tmp_path):
     # a generous deadline: on a loaded machine a late answer then delays the step instead of being held
     columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=50.0,
@@ -173,6 +174,7 @@ def test_bad_hil_arguments_are_refused_before_the_run(fmu_dir, capsys, argv, mes
     assert message in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_an_endpoint_that_does_not_answer_is_named(fmu_dir):
     import socket
 

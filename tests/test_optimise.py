@@ -240,6 +240,7 @@ def test_cli_refuses_a_bad_option_before_computing(tmp_path, monkeypatch, capsys
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.slow
 def test_fourier_fmu_reads_a_written_coefficient_table(tmp_path, fmu_dir):
     from seacosim.orchestration.homing.results import run_homing_system
 

@@ -19,6 +19,7 @@ def scenario_file(tmp_path, text, name="scenario.yaml"):
     return path
 
 
+@pytest.mark.slow
 def test_thruster_failing_at_300_s_equals_the_plants_fault_time(tmp_path, fmu_dir):
     # the law drives the starboard thruster (as for a failed portside one), so the fault stops the vehicle
     law = ["Controller.failed_thruster=2"]

@@ -12,6 +12,7 @@ from seacosim.orchestration.homing.sweep import lambda_sweep, write_sweep
 from test_paper1_tables import TABLE3
 
 
+@pytest.mark.slow
 def test_sweep_of_table_b8_reproduces_table_3(tmp_path):
     with executor(workers=2) as pool:
         rows = lambda_sweep(map_points=lambda fn, points: sweep(fn, points, pool))
@@ -31,6 +32,7 @@ def slow_square(x):
     return x * x
 
 
+@pytest.mark.slow
 def test_dask_sweep_survives_a_killed_worker():
     from dask.distributed import LocalCluster
 

@@ -131,6 +131,7 @@ def _whole_rows(path):
 
 @pytest.mark.parametrize("signum, status, message", [(signal.SIGTERM, 143, "terminated (SIGTERM)"),
                                                      (signal.SIGINT, 130, "interrupted")])
+@pytest.mark.slow
 def test_result_csv_is_flushed_while_running_and_kept_on_a_signal(tmp_path, fmu_dir, signum, status, message):
     output = tmp_path / "run.csv"
     process = _stream_run(fmu_dir, output, 1_000_000)  # far longer than the test waits
@@ -186,6 +187,7 @@ def test_an_output_that_cannot_be_written_is_one_line(tmp_path, fmu_dir, output)
     assert len(lines) == 1 and ("not a regular file" in lines[0] or "its folder cannot be made" in lines[0])
 
 
+@pytest.mark.slow
 def test_a_long_run_does_not_grow_in_memory(tmp_path, fmu_dir):
     """Rows are spooled to a temporary file, not held: ten times the steps, the same peak of
     Python allocations (lists of floats would take about 4 MB more here)."""
@@ -310,6 +312,7 @@ def test_two_runs_into_one_result_file_do_not_mix(fmu_dir, tmp_path):
     _whole_rows(output)
 
 
+@pytest.mark.slow
 def test_reach_times_are_on_the_runs_clock(tmp_path, fmu_dir):
     from seacosim.orchestration.homing.results import run_homing_system
 

@@ -119,6 +119,7 @@ def test_paper_gain_is_full_power_speed_over_the_vectored_layouts():
 
 
 @pytest.mark.parametrize("reading, sign", [(1.0, 1.0), (2.0, -1.0)])
+@pytest.mark.slow
 def test_eq9_readings_of_rho(reading, sign):
     from seacosim.controllers.tortuga_steering.lut_search import best_configurations
     from seacosim.fmus.tortuga_allocation.model import attenuations, manoeuvrability, velocity_gain, velocity_gains

@@ -11,6 +11,7 @@ from seacosim.fmus.tortuga_allocation.model import TortugaParams, feasible
 TABLE_1_BETA_0 = {0.2: 38.6, 0.4: 31.1, 0.6: 21.2, 0.8: 9.9, 1.0: 0.0}
 
 
+@pytest.mark.slow
 def test_lut_reproduces_table_1_at_beta_0_without_interaction():
     p = TortugaParams(max_at=0.0, max_at_hull=0.0)
     found = lut_search.best_configurations(0.0, p=p)
@@ -96,6 +97,7 @@ def test_coarse_lut_has_no_empty_cells_and_names_the_ones_it_filled(step_deg):
             assert feasible(table["alpha"][k, r], np.deg2rad(beta_deg), rho_min, p)[1]
 
 
+@pytest.mark.slow
 def test_lut_command_writes_to_the_working_directory_and_never_the_shipped_table(tmp_path, monkeypatch):
     from seacosim.cli import main
 
