@@ -402,10 +402,7 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = re.compile(r"^-\.?\d[\d.eE+\-,]*$")
 
 
-def build_parser():
-    parser = _Parser(prog="seacosim", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-
+def _add_simulate(sub):
     sim = sub.add_parser("simulate", help="one MEDUSA homing run from an initial condition")
     sim.add_argument("--law", choices=("fourier", "switching"), required=True)
     sim.add_argument("--lambda", dest="lam", type=float, help="weighting factor: Table B.8 row (fourier); J_Tot weight")
@@ -425,15 +422,21 @@ def build_parser():
     sim.add_argument("--json", action="store_true", help="print one JSON object")
     sim.set_defaults(func=cmd_simulate)
 
+
+def _add_demo(sub):
     demo = sub.add_parser("demo", help="the main job: build the FMUs, co-simulate homing from chi0w, metrics and plots")
     demo.add_argument("--output", default="results", help="folder for the results (default results/)")
     demo.set_defaults(func=cmd_demo)
 
+
+def _add_lut(sub):
     lut_cmd = sub.add_parser("lut", help="Tortuga: brute-force steering LUT and its gain table")
     lut_cmd.add_argument("--step-deg", type=float, default=1.0, help="grid step of alpha_i in deg (default 1)")
     lut_cmd.add_argument("--output", default="tortuga_lut.npz", help="LUT file (.npz; default in the working directory)")
     lut_cmd.set_defaults(func=cmd_lut)
 
+
+def _add_tortuga_identify(sub):
     ident = sub.add_parser("tortuga-identify", help="fit the unknown Tortuga data to paper 2's Tables 1 and 2")
     ident.add_argument("--readings", default=",".join(("paper:physical", "paper:eq9", "paper:eq9-minus",
                                                        "linear_programme:physical", "linear_programme:eq9")),
@@ -444,6 +447,8 @@ def build_parser():
     ident.add_argument("--output", default="tortuga_identified.json", help="the parameter set and its residuals")
     ident.set_defaults(func=cmd_tortuga_identify)
 
+
+def _add_optimise(sub):
     opt = sub.add_parser("optimise", help="GA min-max design of the Fourier law (paper 1, eq. 22), one lambda or all")
     which = opt.add_mutually_exclusive_group(required=True)
     which.add_argument("--lambda", dest="lam", type=float, help="weighting factor lambda in (0, 1)")
@@ -467,12 +472,16 @@ def build_parser():
     opt.add_argument("--sweep-output", default="results/sweep", help="with --lambdas: the sweep's folder")
     opt.set_defaults(func=cmd_optimise)
 
+
+def _add_sweep(sub):
     sw = sub.add_parser("sweep", help="lambda sweep of a coefficient table from chi0w: Table 3, Figs. 5a, 5b, 6")
     sw.add_argument("--table", default=str(TABLE_B8), help="coefficient table (default Table B.8)")
     sw.add_argument("--output", default="results/sweep", help="folder for the table and plots")
     sw.add_argument("--scheduler", help="Dask scheduler address tcp://host:port (default: local processes)")
     sw.set_defaults(func=cmd_sweep)
 
+
+def _add_compare_mpc(sub):
     cmp_ = sub.add_parser("compare-mpc", help="MPC against the Fourier law from chi0w, like paper 1's Table 4")
     cmp_.add_argument("--lambdas", default="0.05,0.5,0.95", help="comma-separated weighting factors")
     cmp_.add_argument("--stop-time", type=float, default=1600.0, help="T_f in s (default 1600)")
@@ -480,17 +489,23 @@ def build_parser():
     cmp_.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     cmp_.set_defaults(func=cmd_compare_mpc)
 
+
+def _add_build(sub):
     build = sub.add_parser("build", help="build the FMUs: FMI 2.0 into build/fmus/, FMI 3.0 into build/fmus3/")
     from seacosim import fmu_build  # its options are the build's own
 
     fmu_build.add_arguments(build)
     build.set_defaults(func=cmd_build, parser=build)
 
+
+def _add_validate(sub):
     validate = sub.add_parser("validate", help="check FMUs (fmpy validate) and SSP systems before running them")
     validate.add_argument("paths", nargs="*", help=".fmu files or systems (default: the built FMUs and shipped systems)")
     validate.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     validate.set_defaults(func=cmd_validate)
 
+
+def _add_run(sub):
     run = sub.add_parser("run", help="co-simulate an SSP system (.ssp, or a folder with SystemStructure.ssd)")
     run.add_argument("system", help="system file or folder, or the name of a shipped system")
     run.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE",
@@ -506,6 +521,8 @@ def build_parser():
     run.add_argument("--scenario", help="scenario file (YAML or JSON): time-stamped events, see the README")
     run.set_defaults(func=cmd_run)
 
+
+def _add_hil(sub):
     hil = sub.add_parser("hil", help="run a system paced to the wall clock, components remote over UDP")
     hil.add_argument("system", help="system file or folder, or the name of a shipped system")
     hil.add_argument("--real-time-factor", type=float, default=1.0, help="K: 1 real time, K > 1 faster (default 1)")
@@ -522,12 +539,26 @@ def build_parser():
     hil.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     hil.set_defaults(func=cmd_hil)
 
+
+def _add_serve(sub):
     srv = sub.add_parser("serve", help="host an FMU as a remote component (the other side of hil --remote)")
     srv.add_argument("target", help="an .fmu, or SYSTEM.COMPONENT (its parameters from the system)")
     srv.add_argument("--listen", default="udp://127.0.0.1:0", help="udp://HOST:PORT (port 0: a free one, printed)")
     srv.add_argument("--port-map", help="write the component's port map (JSON) here")
     srv.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     srv.set_defaults(func=cmd_serve)
+
+
+# each adds its subcommand, in the order `seacosim --help` lists them
+COMMANDS = (_add_simulate, _add_demo, _add_lut, _add_tortuga_identify, _add_optimise, _add_sweep, _add_compare_mpc,
+            _add_build, _add_validate, _add_run, _add_hil, _add_serve)
+
+
+def build_parser():
+    parser = _Parser(prog="seacosim", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in COMMANDS:
+        add(sub)
     return parser
 
 

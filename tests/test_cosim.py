@@ -81,6 +81,38 @@ def test_libcosim_runs_the_packed_archive_and_equals_jacobi(tmp_path, fmu_dir):
     assert J_ISE(theirs) == pytest.approx(J_ISE(ours), rel=1e-9)
 
 
+class Recorder:
+    """An observer of the master: what it is told, in order."""
+
+    def __init__(self, fail_at=None):
+        self.calls, self.fail_at = [], fail_at
+
+    def start(self, columns):
+        self.calls.append(("start", tuple(columns)))
+
+    def step(self, t, row):
+        self.calls.append(("step", t, tuple(row)))
+        if t == self.fail_at:
+            raise RuntimeError("the observer's own failure")
+
+    def close(self):
+        self.calls.append(("close",))
+
+
+def test_observers_are_told_each_completed_step_in_order_and_closed_after_a_failure(fmu_dir):
+    system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
+    seen = Recorder()
+    columns, rows = run(system, stop_time=2.0, observers=[seen])
+    assert seen.calls[0] == ("start", tuple(columns)) and seen.calls[-1] == ("close",)
+    steps = seen.calls[1:-1]
+    assert [call[1] for call in steps] == pytest.approx([0.1 * i for i in range(21)])
+    assert np.array([call[2] for call in steps]).tolist() == np.array(rows).tolist()  # the rows the run returns
+    failing = Recorder(fail_at=1.0)
+    with pytest.raises(RuntimeError, match="the observer's own failure"):
+        run(system, stop_time=2.0, observers=[failing])
+    assert failing.calls[-1] == ("close",) and failing.calls[-2][1] == 1.0
+
+
 @pytest.mark.slow
 def test_jacobi_delays_the_controller_by_one_step(fmu_dir):
     system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)

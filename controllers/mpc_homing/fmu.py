@@ -6,24 +6,18 @@ from seacosim.connectors import MEDUSA_STATE_FEEDBACK, POSITION, VELOCITY, names
 from seacosim.controllers.homing_ports import homing_ports
 from seacosim.controllers.mpc_homing.model import MpcSettings, plan, shifted
 from seacosim.fmus.medusa_plant.model import MedusaParams
-from seacosim.fmi_slave import CheckedSlave, PARAMETER, Port
+from seacosim.fmi_slave import CheckedSlave, parameter_ports
 
-_S = MpcSettings()
 _STATE = names(POSITION + VELOCITY)
 
 
 class MpcHoming(CheckedSlave):
     description = "MPC homing baseline for MEDUSA (Cerrada et al. 2024, section 4.3): 60 s window, 1 s samples, 10 s applied"
     terminals = (MEDUSA_STATE_FEEDBACK,)
-    ports = homing_ports(POSITION + VELOCITY) + (
-        Port("lambda", PARAMETER, "1", "weighting factor of (1 - lambda) ISE + lambda E over the window", _S.lam,
-             min=0.0, max=1.0),
-        # a plan's cost grows with the window (60 s: 0.7 s, 600 s: 32 s): five times the paper's is the bound
-        Port("window", PARAMETER, "s", "prediction window", _S.window, min=1.0, max=300.0),
-        Port("sample", PARAMETER, "s", "command sample time", _S.sample, min=0.1),
-        Port("applied", PARAMETER, "s", "part of the optimal sequence applied before the next solve", _S.applied,
-             min=0.1),
-    )
+    # MpcSettings' lam is the port "lambda" (a keyword in Python, the paper's symbol)
+    ports = homing_ports(POSITION + VELOCITY) + tuple(
+        port._replace(name="lambda") if port.name == "lam" else port
+        for port in parameter_ports(MpcSettings, ("lam", "window", "sample", "applied")))
     hidden_state = ("plan_start", "commands")
 
     def __init__(self, **kwargs):

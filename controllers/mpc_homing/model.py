@@ -20,13 +20,15 @@ from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, saturate
 from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
 from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
 from seacosim.jit import cached_kernel_module, jitable, numba_enabled, source_files
+from seacosim.parameters import param
 
 
 class MpcSettings(NamedTuple):
-    lam: float = 0.05
-    window: float = 60.0  # s, prediction window (paper: 60 s)
-    sample: float = 1.0  # s, one command per sample (paper: 1 s)
-    applied: float = 10.0  # s, how much of the optimal sequence is applied (paper: 10 s)
+    lam: param("1", "weighting factor of (1 - lambda) ISE + lambda E over the window", 0.0, 1.0) = 0.05
+    # a plan's cost grows with the window (60 s: 0.7 s, 600 s: 32 s): five times the paper's is the bound
+    window: param("s", "prediction window (paper: 60 s)", 1.0, 300.0) = 60.0
+    sample: param("s", "command sample time, one command per sample (paper: 1 s)", 0.1) = 1.0
+    applied: param("s", "part of the optimal sequence applied before the next solve (paper: 10 s)", 0.1) = 10.0
     dT: float = 0.1  # s, integration step of the prediction (the plant's)
     x_r: float = 0.0
     y_r: float = 0.0
