@@ -126,6 +126,8 @@ def cmd_tortuga_identify(args):
         raise ValueError(f"--readings: unknown {', '.join(unknown)}; known: {', '.join(identify.READINGS)}")
     if not 1.0 <= args.step_deg <= 10.0:
         raise ValueError(f"--step-deg must lie in [1, 10], got {args.step_deg}")
+    if not 1.0 <= args.check_step_deg <= 10.0:
+        raise ValueError(f"--check-step-deg must lie in [1, 10], got {args.check_step_deg}")
     if args.maxiter < 0:
         raise ValueError(f"--maxiter must be >= 0 (0: only the final check), got {args.maxiter}")
     output_path(args.output, "--output")
@@ -133,22 +135,23 @@ def cmd_tortuga_identify(args):
     for reading in readings:
         print(f"fitting with the {reading} gain on a {args.step_deg:g}-degree grid ...", flush=True)
         found = identify.fit(reading, TortugaParams(), args.step_deg, args.maxiter)
-        res = identify.residuals(found.params, reading)  # the final check, at 1 deg
+        check = args.check_step_deg
+        res = identify.residuals(found.params, reading, check)  # the final check
         checks[reading] = (identify.objective(res), found, res)
-        # a coarse grid's optimum may be worse on the 1-degree grid than where it started
+        # a coarse grid's optimum may be worse on the check's finer grid than where it started
         start = found._replace(params=TortugaParams(rho_reading=found.params.rho_reading))
-        start_res = identify.residuals(start.params, reading)
+        start_res = identify.residuals(start.params, reading, check)
         if identify.objective(start_res) <= checks[reading][0]:
-            print(f"{reading}: the fit scores {checks[reading][0]:.2f} at 1 deg, its start "
+            print(f"{reading}: the fit scores {checks[reading][0]:.2f} at {check:g} deg, its start "
                   f"{identify.objective(start_res):.2f}: the start is kept")
             checks[reading] = (identify.objective(start_res), start, start_res)
             found = start
-        print(f"{reading}: objective at 1 deg {checks[reading][0]:.2f} after {found.evaluations} evaluations; "
+        print(f"{reading}: objective at {check:g} deg {checks[reading][0]:.2f} after {found.evaluations} evaluations; "
               + ", ".join(f"{name} {getattr(found.params, name):.4g}" for name in identify.FITTED))
         print("\n".join(identify.report(res)), flush=True)
     best = min(checks, key=lambda reading: checks[reading][0])
     identify.write(args.output, checks[best][1], checks[best][2])
-    print(f"best reading: {best} (objective {checks[best][0]:.2f} at 1 deg); wrote {args.output}")
+    print(f"best reading: {best} (objective {checks[best][0]:.2f} at {args.check_step_deg:g} deg); wrote {args.output}")
     return 0
 
 
@@ -442,7 +445,9 @@ def _add_tortuga_identify(sub):
                                                        "linear_programme:physical", "linear_programme:eq9")),
                        help="readings GAIN:RHO to fit, comma-separated (GAIN paper or linear_programme; RHO physical, "
                             "eq9 or eq9-minus)")
-    ident.add_argument("--step-deg", type=float, default=3.0, help="brute-force grid during the fit (final check: 1 deg)")
+    ident.add_argument("--step-deg", type=float, default=3.0, help="brute-force grid during the fit (default 3 deg)")
+    ident.add_argument("--check-step-deg", type=float, default=1.0,
+                       help="grid of the final check of the fit and of its start (default 1 deg, the LUT's)")
     ident.add_argument("--maxiter", type=int, default=60, help="Nelder-Mead iterations per reading")
     ident.add_argument("--output", default="tortuga_identified.json", help="the parameter set and its residuals")
     ident.set_defaults(func=cmd_tortuga_identify)

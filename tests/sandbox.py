@@ -37,13 +37,15 @@ def unavailable():
     return None if probe.returncode == 0 else f"unshare -m is not permitted here: {probe.stderr.strip()}"
 
 
-def run(argv, read_only=(), timeout=600):
+def run(argv, read_only=(), timeout=600, cpuinfo=None):
     """subprocess.run of `argv` in the sandbox (text output captured); the folders `read_only`
-    are remounted read-only there."""
+    are remounted read-only there; `cpuinfo`: a file that stands for /proc/cpuinfo there (a CPU
+    with other flags)."""
     folders, files = _hidden()
     script = "set -e\n" + "".join(f'mount -t tmpfs none "{f}"\n' for f in folders) \
         + "".join(f'mount --bind /dev/null "{f}"\n' for f in files) \
         + "".join(f'mount --bind "{f}" "{f}"\nmount -o remount,bind,ro "{f}"\n' for f in read_only) \
+        + (f'mount --bind "{cpuinfo}" /proc/cpuinfo\n' if cpuinfo else "") \
         + 'exec env -i PATH=/usr/bin:/bin HOME=/nonexistent "$@"\n'
     return subprocess.run(["unshare", "-m", "--propagation", "private", "sh", "-c", script, "sandbox",
                            *map(str, argv)], capture_output=True, text=True, timeout=timeout)

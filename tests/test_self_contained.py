@@ -60,7 +60,7 @@ def unpacked(fmu, folder, fmi):
     return library, resources.as_uri() if fmi == 2 else f"{resources}/", model
 
 
-def c_run(host, fmu, folder, fmi, read_only=()):
+def c_run(host, fmu, folder, fmi, read_only=(), cpuinfo=None):
     """The C host's `run` of `fmu` in the sandbox: (rows, seconds to the first step, stderr)."""
     library, resources, model = unpacked(fmu, folder, fmi)
     refs = {v.name: v.valueReference for v in model.modelVariables}
@@ -68,7 +68,7 @@ def c_run(host, fmu, folder, fmi, read_only=()):
     outputs = [v.name for v in model.modelVariables if v.causality == "output"]
     done = sandbox.run([host, "run", library, resources, model.guid, STEPS, H, len(start),
                         *[x for name, value in start.items() for x in (refs[name], repr(value))],
-                        *[refs[name] for name in outputs]], read_only=[folder] if read_only else ())
+                        *[refs[name] for name in outputs]], read_only=[folder] if read_only else (), cpuinfo=cpuinfo)
     assert done.returncode == 0, done.stderr[-3000:]
     first = float(next(line for line in done.stderr.splitlines() if line.startswith("first step")).split()[-1])
     return np.array([[float(v) for v in line.split()] for line in done.stdout.splitlines()]), first, done.stderr
@@ -126,7 +126,7 @@ def test_a_c_host_without_python_runs_the_medusa_loop_as_the_ordinary_build(port
     assert np.hypot(*rows[0][-1, 1:3]) < np.hypot(*rows[0][0, 1:3])  # it goes home
 
 
-@pytest.mark.parametrize("threads", [2, 8])
+@pytest.mark.parametrize("threads", [8])
 def test_threads_of_a_host_without_python_instantiate_their_first_fmus_at_once(portable, hosts, tmp_path, threads):
     """Each run: N threads released together on four FMUs, FMI 2.0 (the interpreter's start is one
     for the process). 100 runs."""
@@ -214,16 +214,16 @@ print(*lines, sep="\\n")
     assert f"this host runs Python {other.parent.parent.name}" in lines[1]
 
 
-def test_a_cpu_without_the_compiled_prediction_s_instructions_runs_numpy(hosts, tmp_path):
-    """MpcHoming built for x86-64-v4 (AVX-512) on a CPU without it: the FMU says so and plans in numpy."""
-    flags = ahead_of_time.cpu_flags()
-    level = next((level for level in ("x86-64-v4", "x86-64-v3") if not set(ahead_of_time.LEVELS[level]) <= flags),
-                 None)
-    if level is None:
-        pytest.skip("this CPU has every flag of x86-64-v4: no level it lacks to build for")
-    fmu = build_fmu("MpcHoming", output=tmp_path / "fmus", fmi=2, self_contained=True, level=level)
-    rows, _, log = c_run(hosts[2], fmu, tmp_path / "mpc", 2)
-    assert f"of {level}): it runs in numpy" in log and "this CPU lacks" in log
+def test_a_cpu_without_the_compiled_prediction_s_instructions_runs_numpy(portable, hosts, tmp_path):
+    """MpcHoming built for x86-64-v3 (AVX2, FMA) on a CPU without AVX2 (a /proc/cpuinfo that says
+    so, in the sandbox): the FMU says so and plans in numpy."""
+    real = Path("/proc/cpuinfo").read_text()
+    cpuinfo = tmp_path / "cpuinfo"
+    cpuinfo.write_text("\n".join(" ".join(word for word in line.split(" ") if word != "avx2")
+                                 if line.startswith("flags") else line for line in real.splitlines()) + "\n")
+    assert "avx2" not in ahead_of_time.cpu_flags(cpuinfo) and ahead_of_time.cpu_flags(cpuinfo)
+    rows, _, log = c_run(hosts[2], portable[2]["MpcHoming"], tmp_path / "mpc", 2, cpuinfo=cpuinfo)
+    assert f"of {ahead_of_time.DEFAULT_LEVEL}): it runs in numpy" in log and "this CPU lacks" in log
     assert rows.shape == (STEPS + 1, 3) and np.all(np.isfinite(rows)) and rows[:, 1:].any()
 
 

@@ -33,7 +33,7 @@ def test_fit_never_ends_worse_than_its_start_and_the_command_writes_the_set(tmp_
         assert low <= getattr(found.params, name) <= high
     output = tmp_path / "identified.json"
     assert main(["tortuga-identify", "--readings", "linear_programme:physical", "--step-deg", "10", "--maxiter", "1",
-                 "--output", str(output)]) == 0
+                 "--check-step-deg", "10", "--output", str(output)]) == 0
     data = json.loads(output.read_text())
     assert data["reading"] == "linear_programme:physical" and set(identify.FITTED) <= set(data["params"])
     assert len(data["residuals"]["table1_angles_deg"]) == 10 and len(data["residuals"]["table2_deg"]) == 10
