@@ -163,7 +163,9 @@ def compiled_files(name, *, level=ahead_of_time.DEFAULT_LEVEL, cache=None):
         return {}
     module = importlib.import_module(f"{component.package}.{component.compiled}")
     exports, what, slowdown, sources = module.ahead_of_time_exports()
-    digest = hashlib.sha256(b"".join(Path(source).read_bytes() for source in sources)).hexdigest()
+    # by content, in no order of paths: a checkout and an installed package lay the files out differently
+    digest = hashlib.sha256(b"".join(sorted(hashlib.sha256(Path(source).read_bytes()).digest()
+                                            for source in sources))).hexdigest()
     built = ahead_of_time.compile_kernel(module.AHEAD_OF_TIME, exports=exports, what=what, numpy_slowdown=slowdown,
                                          digest=digest, level=level, cache=cache)
     return {f"{ahead_of_time.FOLDER}/{file}": data for file, data in built.items()}

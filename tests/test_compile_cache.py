@@ -1,4 +1,3 @@
-import pytest
 """Compile once: the batch engine and the MPC prediction are read back from numba's on-disk
 cache by a later process, and a changed model source is a new cache entry, never a stale one."""
 
@@ -6,6 +5,8 @@ import json
 import os
 import subprocess
 import sys
+
+import pytest
 
 from seacosim.jit import cached_kernel_module
 

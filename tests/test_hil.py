@@ -84,7 +84,8 @@ def test_served_fmi3_controller_stands_in_for_the_fmi2_one(fmu_dir, tmp_path):
 
 @pytest.mark.slow
 def test_ten_percent_drop_is_held_step_for_step_and_the_vehicle_still_homes(controller, fmu_dir, tmp_path):
-    faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.02}\n")
+    # each drop waits out the deadline: 10 ms, twice the shortest the harness allows
+    faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.01}\n")
     columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=200.0,
                                     scenario=faults, stop_time=1300.0, fmu_dir=fmu_dir)
     link = report["links"]["Controller"]

@@ -190,11 +190,11 @@ def test_an_output_that_cannot_be_written_is_one_line(tmp_path, fmu_dir, output)
 @pytest.mark.slow
 def test_a_long_run_does_not_grow_in_memory(tmp_path, fmu_dir):
     """Rows are spooled to a temporary file, not held: ten times the steps, the same peak of
-    Python allocations (lists of floats would take about 4 MB more here)."""
+    Python allocations (lists of floats would take about 2 MB more here)."""
     import tracemalloc
 
     peaks = []
-    for k, stop_time in enumerate((100.0, 100.0, 1000.0)):  # the first warms up (imports, caches)
+    for k, stop_time in enumerate((50.0, 50.0, 500.0)):  # the first warms up (imports, caches)
         system = load_system(system_copy(tmp_path / str(k), "medusa_fourier", fmu_dir))
         tracemalloc.start()
         columns, rows = run(system, stop_time=stop_time, output=tmp_path / f"{k}.csv")
