@@ -3,6 +3,7 @@ over UDP, a scenario's component events and network faults, and a report of what
 The master algorithm is Jacobi: a remote component's outputs of step i answer its inputs of
 step i - 1."""
 
+import csv
 import json
 from pathlib import Path
 
@@ -37,13 +38,28 @@ def parse_remotes(assignments):
     return remotes
 
 
+def write_misses(path, links):
+    """Every step without a fresh answer of the remote components, one row each."""
+    with open(path, "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=["wall_clock", "component", "step", "sequence", "time", "cause", "state"])
+        writer.writeheader()
+        for link in links:
+            writer.writerows(link.misses)
+
+
 def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, stop_time=None, sets=(),
-            fmu_dir=DEFAULT_FMUS, port_map=None, deadline=None):
+            fmu_dir=DEFAULT_FMUS, port_map=None, deadline=None, max_lost=None, max_failsafe_steps=None):
     """Run a system paced at `factor` times real time; returns (columns, rows, report). A remote
     answer later than `deadline` s of wall time after its request is held (default: the
-    scenario link's deadline, else one communication period, at least 5 ms)."""
+    scenario link's deadline, else one communication period, at least 5 ms). A link that loses
+    more than `max_lost` requests, or spends more than `max_failsafe_steps` steps in fail-safe,
+    ends the run (RunError naming it). With `output`, every miss of every link also goes to
+    <output>.misses.csv (wall-clock time, step, sequence number, cause), however the run ends."""
     if deadline is not None and not deadline > 0:  # NaN too
         raise ValueError(f"--deadline must be > 0 s, got {deadline}")
+    for option, value in (("--max-lost", max_lost), ("--max-failsafe-steps", max_failsafe_steps)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
+            raise ValueError(f"{option} must be a whole number >= 0, got {value!r}")
     remotes = parse_remotes(remotes)
     with open_system(resolve_system(system_path), fmu_dir) as system:
         for name in remotes:
@@ -68,13 +84,17 @@ def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, 
             link = links.get(component.name, Link())
             wait = deadline if deadline is not None else link.deadline if link.deadline is not None else \
                 max(pacer.period, MIN_DEADLINE)
-            remote_instances[component.name] = RemoteInstance(component, remotes[component.name], link,
-                                                              seed=loaded.seed if loaded else 0, deadline=wait)
+            remote_instances[component.name] = RemoteInstance(
+                component, remotes[component.name], link, seed=loaded.seed if loaded else 0, deadline=wait,
+                max_lost=max_lost, max_failsafe_steps=max_failsafe_steps)
             return remote_instances[component.name]
 
-        columns, rows, events = logged_run(system, algorithm=JACOBI, scenario=loaded, output=output,
-                                           stop_time=stop_time, pacer=pacer,
-                                           instance_factory=instance)
+        try:
+            columns, rows, events = logged_run(system, algorithm=JACOBI, scenario=loaded, output=output,
+                                               stop_time=stop_time, pacer=pacer, instance_factory=instance)
+        finally:
+            if output:
+                write_misses(Path(output).with_suffix(".misses.csv"), remote_instances.values())
     report = pacer.report(len(rows))
     report["links"] = {name: inst.report() for name, inst in remote_instances.items()}
     report["events"] = events

@@ -9,6 +9,13 @@ after `hold` seconds of simulation time without a fresh answer, the link's fail-
 logged with their times. Once in fail-safe the master no longer waits for the endpoint, so a
 dead endpoint never holds up the run. Malformed and stale answers are counted and ignored.
 
+Verdicts: each step's link status goes into the result as the component's columns `link.received`,
+`link.dropped` (the link dropped this step's request), `link.late` (answers that came after
+their deadline), `link.held` and `link.failsafe`; every step without a fresh answer is a miss,
+recorded with its wall-clock time, step and sequence number (`misses`); `max_lost` and
+`max_failsafe_steps` end the run with a RunError naming the link and the count once exceeded.
+Transitions go to stderr at most once a second per link, the rest counted.
+
 Network faults (a scenario's `links`) act on the packets the master sends: dropped, delayed
 (delay + uniform jitter), duplicated, held back behind the next one (reordered), or lost in an
 outage window of simulation time. A lost request means no answer, so each costs one held step.
@@ -19,6 +26,8 @@ import select
 import socket
 import sys
 import time
+from datetime import datetime, timezone
+from typing import NamedTuple
 
 import numpy as np
 
@@ -27,15 +36,23 @@ from seacosim.orchestration.instance import RunError
 from seacosim.orchestration.scenario import Link
 
 CONNECT_TIMEOUT = 5.0  # s for the endpoint's answer to INIT
+LINK_COLUMNS = ("received", "dropped", "late", "held", "failsafe")  # per step, as link.<name>
+PRINT_EVERY = 1.0  # s of wall time between two transition lines of one link on stderr
+
+
+class LinkColumn(NamedTuple):
+    """A column of the link's status in the result, where the master expects a model variable."""
+
+    name: str
 
 
 class RemoteInstance:
-    def __init__(self, component, address, link=None, seed=0, deadline=0.005):
+    def __init__(self, component, address, link=None, seed=0, deadline=0.005, max_lost=None, max_failsafe_steps=None):
         self.name, self.model = component.name, component.model
         self.address = wire.parse_address(address) if isinstance(address, str) else address
         self.map = wire.port_map(self.model, self.name)
         variables = {v.name: v for v in self.model.modelVariables}
-        self.outputs = [variables[name] for name in self.map["outputs"]]
+        self.outputs = [variables[name] for name in self.map["outputs"]] + [LinkColumn(f"link.{c}") for c in LINK_COLUMNS]
         self.inputs = {name: float(variables[name].start or 0.0) for name in self.map["inputs"]}
         self.link = link or Link()
         self.deadline = deadline
@@ -51,6 +68,10 @@ class RemoteInstance:
                       "malformed": 0, "held_steps": 0, "held_for_drops": 0, "failsafe_steps": 0}
         self.dropped = set()  # the sequence numbers of the requests the link dropped
         self.transitions = []
+        self.max_lost, self.max_failsafe_steps = max_lost, max_failsafe_steps
+        self.misses = []  # one record per step without a fresh answer
+        self.status = dict.fromkeys(LINK_COLUMNS, 0)
+        self.printed_at, self.unprinted = -PRINT_EVERY, 0
 
     # -- the FMI calls the master makes --
 
@@ -73,13 +94,18 @@ class RemoteInstance:
             raise RunError(self.name, self.start, 3, [f"endpoint udp://{self.address[0]}:{self.address[1]} did not "
                                                       f"answer within {CONNECT_TIMEOUT:g} s (is `seacosim serve` running?)"])
         self.values, self.fresh_time = answer, self.start
+        self.status = {**dict.fromkeys(LINK_COLUMNS, 0), "received": 1}
 
     def get_outputs(self):
         if self.expected > 0:
             t = self.step_time + self.step_size
+            late = self.stats["late"]
             # in fail-safe, no wait; any answer that came in the meantime shows the endpoint is back
             failsafe = self.state == "failsafe"
             answer = self._receive(self.expected, self.sent_at + (0.0 if failsafe else self.deadline), failsafe)
+            dropped = self.expected in self.dropped
+            status = {"received": int(answer is not None), "dropped": int(dropped), "late": self.stats["late"] - late,
+                      "held": 0, "failsafe": 0}
             if answer is not None:
                 if self.state != "live":
                     self._transition("recovered", t)
@@ -88,13 +114,32 @@ class RemoteInstance:
                 if self.state == "live":
                     self._transition("hold", t)
                 self.stats["held_steps"] += 1
-                self.stats["held_for_drops"] += self.expected in self.dropped  # else late: the endpoint or the host
+                self.stats["held_for_drops"] += dropped  # else late: the endpoint or the host
+                status["held"] = 1
             else:
                 if self.state != "failsafe":
                     self._transition("failsafe", t)
                 self.values = [self.link.failsafe.get(name, 0.0) for name in self.map["outputs"]]
                 self.stats["failsafe_steps"] += 1
-        return dict(zip(self.map["outputs"], self.values))
+                status["failsafe"] = 1
+            self.status = status
+            if answer is None:
+                self.misses.append({"wall_clock": datetime.now(timezone.utc).isoformat(timespec="microseconds"),
+                                    "component": self.name, "step": self.expected, "sequence": self.expected,
+                                    "time": t, "cause": "dropped" if dropped else "late",
+                                    "state": "failsafe" if status["failsafe"] else "held"})
+                self._check_limits(t)
+        return {**dict(zip(self.map["outputs"], self.values)), **{f"link.{c}": v for c, v in self.status.items()}}
+
+    def _check_limits(self, t):
+        lost = self.expected + 1 - self.stats["received"]
+        where = f"link {self.name} (udp://{self.address[0]}:{self.address[1]})"
+        if self.max_lost is not None and lost > self.max_lost:
+            raise RunError(self.name, t, 3, [f"{where}: {lost} requests lost ({len(self.dropped)} dropped by the link, "
+                                             f"the rest late), more than --max-lost {self.max_lost}"])
+        if self.max_failsafe_steps is not None and self.stats["failsafe_steps"] > self.max_failsafe_steps:
+            raise RunError(self.name, t, 3, [f"{where}: {self.stats['failsafe_steps']} fail-safe steps, more than "
+                                             f"--max-failsafe-steps {self.max_failsafe_steps}"])
 
     def doStep(self, currentCommunicationPoint, communicationStepSize, noSetFMUStatePriorToCurrentPoint=True):
         self.expected += 1
@@ -182,8 +227,14 @@ class RemoteInstance:
     def _transition(self, state, t):
         self.state = "live" if state == "recovered" else state
         self.transitions.append({"time": t, "state": state})
-        print(f"{self.name}: {state} at t = {t:g} s", file=sys.stderr, flush=True)  # stdout may be JSON
+        now = time.monotonic()
+        if now - self.printed_at >= PRINT_EVERY:  # stdout may be JSON
+            more = f" ({self.unprinted} transitions since the last line)" if self.unprinted else ""
+            print(f"{self.name}: {state} at t = {t:g} s{more}", file=sys.stderr, flush=True)
+            self.printed_at, self.unprinted = now, 0
+        else:
+            self.unprinted += 1
 
     def report(self):
         lost = self.expected + 1 - self.stats["received"]  # requests (INIT included) never answered in time
-        return {**self.stats, "lost": lost, "transitions": self.transitions}
+        return {**self.stats, "lost": lost, "misses": len(self.misses), "transitions": self.transitions}

@@ -370,7 +370,8 @@ def cmd_hil(args):
     output_path(args.port_map, "--port-map")
     _, _, report = run_hil(args.system, remotes=args.remote, factor=args.real_time_factor, scenario=args.scenario,
                            output=args.output, stop_time=args.stop_time, sets=args.set, fmu_dir=args.fmus,
-                           port_map=args.port_map, deadline=args.deadline)
+                           port_map=args.port_map, deadline=args.deadline, max_lost=args.max_lost,
+                           max_failsafe_steps=args.max_failsafe_steps)
     if args.json:
         print_json(report)
         return 0
@@ -381,7 +382,8 @@ def cmd_hil(args):
     for name, link in report["links"].items():
         print(f"  link {name}: sent {link['sent']}, received {link['received']}, late {link['late']}, "
               f"lost {link['lost']}, malformed {link['malformed']}, held steps {link['held_steps']}, "
-              f"fail-safe steps {link['failsafe_steps']}")
+              f"fail-safe steps {link['failsafe_steps']}; misses {link['misses']}"
+              + (f" (each in {Path(args.output).with_suffix('.misses.csv')})" if args.output else ""))
     for event in report["events"]:
         print(f"  event at t = {event['time']:g} s: {event['action']} {event['component']}.{event['variable']}")
     return 0
@@ -540,6 +542,9 @@ def _add_hil(sub):
     hil.add_argument("--port-map", help="write the remote components' port maps (JSON) here")
     hil.add_argument("--deadline", type=float, help="s of wall time a remote answer may take before the last "
                                                     "value is held (default: one step period, at least 5 ms)")
+    hil.add_argument("--max-lost", type=int, help="end the run (exit 2) once a link has lost more requests than this")
+    hil.add_argument("--max-failsafe-steps", type=int,
+                     help="end the run (exit 2) once a link has been in fail-safe for more steps than this")
     hil.add_argument("--json", action="store_true", help="print the report as one JSON object")
     hil.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
     hil.set_defaults(func=cmd_hil)

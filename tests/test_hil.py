@@ -44,6 +44,56 @@ def controller(fmu_dir):
     served.kill()
 
 
+def as_jacobi(columns, rows, fmu_dir, stop_time):
+    """(the HIL rows in the in-process Jacobi run's columns, that run's rows)."""
+    their_columns, theirs = run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), algorithm=JACOBI, stop_time=stop_time)
+    return np.array(rows)[:, [columns.index(c) for c in their_columns]], np.array(theirs)
+
+
+def read_csv(path):
+    import csv
+
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_link_columns_and_the_misses_file_count_what_the_link_did(controller, fmu_dir, tmp_path):
+    faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.01}\n")
+    output = tmp_path / "run.csv"
+    columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=200.0,
+                                    scenario=faults, stop_time=100.0, fmu_dir=fmu_dir, output=output)
+    link = report["links"]["Controller"]
+    written = read_csv(output)
+    assert len(written) == 1001 and 50 < link["dropped"] < 150  # 10 % of 1000 requests
+    total = {c: sum(float(row[f"Controller.link.{c}"]) for row in written) for c in
+             ("received", "dropped", "late", "held", "failsafe")}
+    assert total["dropped"] == link["dropped"] and total["received"] == link["received"]  # INIT's answer included
+    assert total["held"] == link["held_steps"] and total["failsafe"] == link["failsafe_steps"]
+    assert total["late"] <= link["late"]  # a late answer to the last request comes after the last row, if at all
+    misses = read_csv(output.with_suffix(".misses.csv"))
+    assert len(misses) == link["misses"] == link["held_steps"] + link["failsafe_steps"]
+    assert sum(m["cause"] == "dropped" for m in misses) == link["dropped"]
+    assert all(m["component"] == "Controller" and m["step"] == m["sequence"] and m["wall_clock"] for m in misses)
+    assert [float(m["time"]) for m in misses] == sorted(float(m["time"]) for m in misses)
+
+
+def test_max_lost_ends_the_run_naming_the_link_and_the_count(controller, fmu_dir, tmp_path, capsys):
+    faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.01}\n")
+    output = tmp_path / "run.csv"
+    code = main(["hil", "medusa_fourier", "--remote", f"Controller={controller.address}", "--real-time-factor", "200",
+                 "--scenario", faults, "--stop-time", "1000", "--fmus", str(fmu_dir), "--output", str(output),
+                 "--max-lost", "5"])
+    error = capsys.readouterr().err
+    assert code != 0
+    assert "link Controller (udp://" in error and "6 requests lost" in error and "more than --max-lost 5" in error
+    misses = read_csv(output.with_suffix(".misses.csv"))
+    written = read_csv(output)  # the rows up to the failure
+    assert len(misses) == 6 and 0 < len(written) < 10001
+    assert sum(float(row["Controller.link.dropped"]) for row in written) == \
+        sum(m["cause"] == "dropped" for m in misses[:-1])  # the failing step has no row
+    assert float(misses[-1]["time"]) == pytest.approx(float(written[-1]["time"]) + 0.1)
+
+
 def scenario(tmp_path, text):
     path = tmp_path / "scenario.yaml"
     path.write_text(text)
@@ -55,9 +105,8 @@ def test_served_controller_at_50_times_real_time_equals_the_jacobi_run(controlle
     # a generous deadline: on a loaded machine a late answer then delays the step instead of being held
     columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=50.0,
                                     stop_time=200.0, fmu_dir=fmu_dir, port_map=tmp_path / "ports.json", deadline=0.5)
-    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), algorithm=JACOBI,
-                                                stop_time=200.0)[1])
-    assert ours.shape == theirs.shape == (2001, len(columns))
+    ours, theirs = as_jacobi(columns, rows, fmu_dir, 200.0)
+    assert ours.shape == theirs.shape == (2001, len(columns) - 5)  # the link's five status columns apart
     assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
     link = report["links"]["Controller"]
     assert (link["held_steps"], link["failsafe_steps"], link["lost"], link["malformed"]) == (0, 0, 0, 0)
@@ -75,9 +124,8 @@ def test_served_fmi3_controller_stands_in_for_the_fmi2_one(fmu_dir, tmp_path):
                                         stop_time=100.0, fmu_dir=fmu_dir, deadline=0.5)
     finally:
         served.kill()
-    ours, theirs = np.array(rows), np.array(run(load_system(SYSTEMS["medusa_fourier"], fmu_dir), algorithm=JACOBI,
-                                                stop_time=100.0)[1])
-    assert ours.shape == theirs.shape == (1001, len(columns))
+    ours, theirs = as_jacobi(columns, rows, fmu_dir, 100.0)
+    assert ours.shape == theirs.shape == (1001, len(columns) - 5)
     assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
     assert report["links"]["Controller"]["received"] == 1001
 
