@@ -5,16 +5,25 @@ parameters from its system, if it came from one) and answers the outputs at the 
 each INPUTS packet sets the inputs, steps, and answers the outputs after the step. A packet
 that is malformed, or older than the last one answered, is counted and ignored; a lost one
 just means that the next step starts from the time the next packet carries.
+
+A session belongs to its master: the address and port whose INIT started it. Any packet from
+another sender (an INIT, a BYE, inputs with any sequence number) is foreign: counted, logged
+on stderr at most once a second, and ignored, so it cannot restart, stop or reorder the
+session. The session ends with its master's BYE, or after `idle` s without a packet from it
+(a master that died), when the next INIT may come from anyone. A packet is handled whole
+before Ctrl-C or SIGTERM is taken, so `serve` exits cleanly whatever it was sent.
 """
 
 import json
 import socket
 import sys
+import time
 from contextlib import contextmanager
 from pathlib import Path
 
 from fmpy import read_model_description
 
+from seacosim.interrupts import check as check_interrupts, deferred
 from seacosim.orchestration import wire, workdirs
 from seacosim.orchestration.instance import Instance
 from seacosim.orchestration.shipped import resolve_system
@@ -40,17 +49,24 @@ def served_component(target, fmu_dir=None):
         yield system.components[name]
 
 
+SESSION_IDLE = 5.0  # s without a packet from its master after which a session is over
+POLL = 0.2  # s between two looks for Ctrl-C while no packet comes
+LOG_EVERY = 1.0  # s between two stderr lines about foreign packets
+
+
 class Endpoint:
     """One served component on one UDP socket."""
 
-    def __init__(self, component, address):
+    def __init__(self, component, address, idle=SESSION_IDLE):
         self.component = component
         self.map = wire.port_map(component.model, component.name)
         self.counts = {wire.INIT: 0, wire.INPUTS: len(self.map["inputs"]), wire.BYE: 0}
         self.socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.socket.bind(address)
         self.instance, self.last = None, -1
-        self.stats = {"received": 0, "answered": 0, "malformed": 0, "stale": 0, "runs": 0}
+        self.owner, self.owner_seen, self.idle = None, 0.0, idle  # the session's master and when it last sent
+        self.logged_at, self.unlogged = -LOG_EVERY, 0
+        self.stats = {"received": 0, "answered": 0, "malformed": 0, "stale": 0, "foreign": 0, "runs": 0}
 
     @property
     def address(self):
@@ -58,20 +74,53 @@ class Endpoint:
         return f"udp://{host}:{port}"
 
     def serve_forever(self):
+        self.socket.settimeout(POLL)
         while True:
-            self.handle(*self.socket.recvfrom(65536))
+            check_interrupts()
+            try:
+                packet, sender = self.socket.recvfrom(65536)
+            except TimeoutError:
+                continue
+            with deferred():  # Ctrl-C after the packet, never inside the FMU's calls
+                self.handle(packet, sender)
+
+    def _foreign(self, sender):
+        """Whether a packet from `sender` is not the session's master's (and so ignored)."""
+        now = time.monotonic()
+        if self.owner is not None and sender != self.owner and now - self.owner_seen > self.idle:
+            print(f"{self.component.name}: the session of {self.owner[0]}:{self.owner[1]} is over ({self.idle:g} s "
+                  "without a packet)", file=sys.stderr, flush=True)
+            self._stop()
+        if self.owner is None or sender == self.owner:
+            return False
+        self.stats["foreign"] += 1
+        if now - self.logged_at >= LOG_EVERY:
+            more = f", {self.unlogged} more since the last line" if self.unlogged else ""
+            print(f"{self.component.name}: ignored a packet from {sender[0]}:{sender[1]}, not the session's master "
+                  f"{self.owner[0]}:{self.owner[1]} ({self.stats['foreign']} foreign in all{more})",
+                  file=sys.stderr, flush=True)
+            self.logged_at, self.unlogged = now, 0
+        else:
+            self.unlogged += 1
+        return True
 
     def handle(self, packet, sender):
         self.stats["received"] += 1
+        if self._foreign(sender):
+            return
         try:
             kind, sequence, time, step, values = wire.decode(packet, self.counts)
         except wire.Malformed:
             self.stats["malformed"] += 1
             return
+        if self.owner is None and kind != wire.INIT:  # no session: only an INIT starts one
+            self.stats["stale"] += 1
+            return
+        self.owner_seen = _now()
         try:
             if kind == wire.INIT:
                 self._start(time)
-                self.last = 0
+                self.owner, self.last = sender, 0
             elif kind == wire.BYE:
                 self._stop()
                 return
@@ -102,6 +151,7 @@ class Endpoint:
         self.stats["runs"] += 1
 
     def _stop(self):
+        self.owner = None
         if self.instance is not None:
             self.instance.free()
             self.instance = None
@@ -109,6 +159,10 @@ class Endpoint:
     def close(self):
         self._stop()
         self.socket.close()
+
+
+def _now():
+    return time.monotonic()
 
 
 def serve(target, listen, fmu_dir=None, port_map=None):
@@ -125,3 +179,7 @@ def serve(target, listen, fmu_dir=None, port_map=None):
             pass
         finally:
             endpoint.close()
+            stats = endpoint.stats
+            print(f"{component.name}: {stats['runs']} sessions; packets received {stats['received']}, answered "
+                  f"{stats['answered']}, malformed {stats['malformed']}, stale {stats['stale']}, foreign "
+                  f"{stats['foreign']}", flush=True)

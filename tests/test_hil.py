@@ -57,6 +57,54 @@ def read_csv(path):
         return list(csv.DictReader(f))
 
 
+def test_packets_from_another_sender_cannot_steer_a_session(controller, fmu_dir):
+    """A third party floods the served controller with INIT, BYE, inputs of high sequence numbers
+    and garbage while a run is on: the run equals the clean Jacobi run, every foreign packet is
+    counted, and the endpoint exits on SIGINT with its counts."""
+    import signal
+    import socket
+    import time
+
+    from seacosim.orchestration import wire
+
+    host, port = controller.address.removeprefix("udp://").rsplit(":", 1)
+    packets = [wire.encode(wire.INIT, 0, 0.0), wire.encode(wire.BYE, 1, 0.0),
+               wire.encode(wire.INPUTS, 10**9, 5.0, 0.1, [1.0, 2.0, 3.0]), b"", b"SCSM", b"\xff" * 64]
+    sent = []
+
+    def attack():
+        time.sleep(0.5)  # the master's INIT first: once a session is on, nothing from elsewhere counts
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as attacker:
+            while not done.is_set():
+                packet = packets[len(sent) % len(packets)]
+                attacker.sendto(packet, (host, int(port)))
+                sent.append(packet)
+                time.sleep(0.002)
+
+    done = threading.Event()
+    thread = threading.Thread(target=attack)
+    thread.start()
+    try:
+        columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=20.0,
+                                        stop_time=100.0, fmu_dir=fmu_dir, deadline=0.5)
+    finally:
+        done.set()
+        thread.join()
+    ours, theirs = as_jacobi(columns, rows, fmu_dir, 100.0)
+    assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
+    assert report["links"]["Controller"]["received"] == 1001
+    time.sleep(0.3)  # the last foreign packets handled
+    controller.process.send_signal(signal.SIGINT)
+    out, _ = controller.process.communicate(timeout=10)
+    assert controller.process.returncode == 0
+    summary = out.strip().splitlines()[-1]
+    # after the master's BYE the flood's own INIT may start sessions of its own: those packets are not foreign
+    foreign = int(summary.rsplit("foreign ", 1)[1])
+    assert 0 < foreign <= len(sent) and len(sent) > 500
+    assert "not the session's master" in out
+    assert int(summary.split("received ")[1].split(",")[0]) >= len(sent) + 1001
+
+
 def test_link_columns_and_the_misses_file_count_what_the_link_did(controller, fmu_dir, tmp_path):
     faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.01}\n")
     output = tmp_path / "run.csv"
