@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from seacosim.orchestration import wire
-from seacosim.orchestration.cosim import DEFAULT_FMUS, checked_scenario, logged_run
+from seacosim.orchestration.cosim import DEFAULT_FMUS, RunResult, checked_scenario, logged_run
 from seacosim.orchestration.algorithms import JACOBI
 from seacosim.orchestration.instance import Instance
 from seacosim.orchestration.realtime import Pacer
@@ -48,13 +48,15 @@ def write_misses(path, links):
 
 
 def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, stop_time=None, sets=(),
-            fmu_dir=DEFAULT_FMUS, port_map=None, deadline=None, max_lost=None, max_failsafe_steps=None):
+            fmu_dir=DEFAULT_FMUS, port_map=None, deadline=None, max_lost=None, max_failsafe_steps=None, evaluate=None):
     """Run a system paced at `factor` times real time; returns (columns, rows, report). A remote
     answer later than `deadline` s of wall time after its request is held (default: the
     scenario link's deadline, else one communication period, at least 5 ms). A link that loses
     more than `max_lost` requests, or spends more than `max_failsafe_steps` steps in fail-safe,
     ends the run (RunError naming it). With `output`, every miss of every link also goes to
-    <output>.misses.csv (wall-clock time, step, sequence number, cause), however the run ends."""
+    <output>.misses.csv (wall-clock time, step, sequence number, cause), however the run ends.
+    `evaluate(cosim.RunResult)`: what to say of the run (the CLI's metrics and plot), in
+    report["metrics"]."""
     if deadline is not None and not deadline > 0:  # NaN too
         raise ValueError(f"--deadline must be > 0 s, got {deadline}")
     for option, value in (("--max-lost", max_lost), ("--max-failsafe-steps", max_failsafe_steps)):
@@ -95,7 +97,10 @@ def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, 
         finally:
             if output:
                 write_misses(Path(output).with_suffix(".misses.csv"), remote_instances.values())
+        metrics = evaluate(RunResult(system, columns, rows, events)) if evaluate is not None else None
     report = pacer.report(len(rows))
     report["links"] = {name: inst.report() for name, inst in remote_instances.items()}
     report["events"] = events
+    if metrics is not None:
+        report["metrics"] = metrics
     return columns, rows, report

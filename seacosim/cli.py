@@ -342,39 +342,58 @@ def cmd_validate(args):
 
 def cmd_run(args):
     from seacosim.orchestration.cosim import run_system
-    from seacosim.orchestration.homing import results as homing_results
-    from seacosim.orchestration.tortuga import results as tortuga_results
 
+    _check_evaluation(args)
+    run = run_system(args.system, sets=args.set, algorithm=args.algorithm, stop_time=args.stop_time, output=args.output,
+                     step_size=args.step_size, fmu_dir=args.fmus, scenario=args.scenario)
+    result = _evaluation(args)(run)
+    if args.json:
+        print_json(result)
+        return 0
+    _print_metrics(result)
+    return 0
+
+
+def _check_evaluation(args):
+    """--R-f, --output and --plot of `run` and `hil`, checked before any work."""
     if not 0.0 < args.R_f < math.inf:
         raise ValueError(f"--R-f must be > 0 and finite, got {args.R_f}")
     output_path(args.output, "--output")
     output_path(args.plot, "--plot", PLOT_SUFFIXES)
-    run = run_system(args.system, sets=args.set, algorithm=args.algorithm, stop_time=args.stop_time, output=args.output,
-                     step_size=args.step_size, fmu_dir=args.fmus, scenario=args.scenario)
-    result = tortuga_results.evaluate(run, args.plot) or homing_results.evaluate(run, args.plot, args.R_f)
-    if args.json:
-        print_json(result)
-        return 0
+
+
+def _evaluation(args):
+    """What `run` and `hil` say of a run (`cosim.RunResult`): a Tortuga system's metrics, else a
+    MEDUSA system's (or the final time), with --plot's figure."""
+    from seacosim.orchestration.homing import results as homing_results
+    from seacosim.orchestration.tortuga import results as tortuga_results
+
+    return lambda run: tortuga_results.evaluate(run, args.plot) or homing_results.evaluate(run, args.plot, args.R_f)
+
+
+def _print_metrics(result):
     for event in result.pop("events", []):
         print(f"  event at t = {event['time']:g} s: {event['action']} {event['component']}.{event['variable']}"
               + ("" if event["value"] is None else f" = {event['value']:g}"))
     for key, value in result.items():
         print(f"  {key:8s} {'never' if value is None and key.startswith('t_') else value}")
-    return 0
 
 
 def cmd_hil(args):
     from seacosim.orchestration.hil import run_hil
 
-    output_path(args.output, "--output")
+    _check_evaluation(args)
     output_path(args.port_map, "--port-map")
     _, _, report = run_hil(args.system, remotes=args.remote, factor=args.real_time_factor, scenario=args.scenario,
                            output=args.output, stop_time=args.stop_time, sets=args.set, fmu_dir=args.fmus,
                            port_map=args.port_map, deadline=args.deadline, max_lost=args.max_lost,
-                           max_failsafe_steps=args.max_failsafe_steps)
+                           max_failsafe_steps=args.max_failsafe_steps, evaluate=_evaluation(args))
     if args.json:
         print_json(report)
         return 0
+    metrics = dict(report["metrics"])
+    metrics.pop("events", None)  # listed below
+    _print_metrics(metrics)
     late = report["lateness_ms"]
     print(f"  real-time factor {report['real_time_factor']:.4f} (target {report['real_time_factor_target']:g}), "
           f"{report['steps']} steps, step-start lateness p50 {late['p50']:.3f} ms, p99 {late['p99']:.3f} ms, "
@@ -542,6 +561,8 @@ def _add_hil(sub):
     hil.add_argument("--port-map", help="write the remote components' port maps (JSON) here")
     hil.add_argument("--deadline", type=float, help="s of wall time a remote answer may take before the last "
                                                     "value is held (default: one step period, at least 5 ms)")
+    hil.add_argument("--plot", help="PNG of the run, as `run --plot` draws it")
+    hil.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
     hil.add_argument("--max-lost", type=int, help="end the run (exit 2) once a link has lost more requests than this")
     hil.add_argument("--max-failsafe-steps", type=int,
                      help="end the run (exit 2) once a link has been in fail-safe for more steps than this")

@@ -13,7 +13,7 @@ import pytest
 
 from seacosim.cli import main
 from seacosim.orchestration.hil import run_hil
-from seacosim.orchestration.homing.results import homing_metrics
+from seacosim.orchestration.homing.results import homing_metrics, run_homing_system
 from seacosim.orchestration.algorithms import JACOBI
 from seacosim.orchestration.master import run
 from seacosim.orchestration.shipped import SYSTEMS
@@ -123,6 +123,22 @@ def test_link_columns_and_the_misses_file_count_what_the_link_did(controller, fm
     assert sum(m["cause"] == "dropped" for m in misses) == link["dropped"]
     assert all(m["component"] == "Controller" and m["step"] == m["sequence"] and m["wall_clock"] for m in misses)
     assert [float(m["time"]) for m in misses] == sorted(float(m["time"]) for m in misses)
+
+
+def test_hil_reports_the_homing_metrics_and_plots_as_run_does(controller, fmu_dir, tmp_path, capsys):
+    png = tmp_path / "hil.png"
+    assert main(["hil", "medusa_fourier", "--remote", f"Controller={controller.address}", "--real-time-factor", "50",
+                 "--stop-time", "100", "--fmus", str(fmu_dir), "--deadline", "0.5", "--plot", str(png), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    jacobi = run_homing_system("medusa_fourier", algorithm=JACOBI, stop_time=100.0, fmu_dir=fmu_dir)
+    assert set(report["metrics"]) == set(jacobi)
+    assert report["metrics"]["J_ISE"] == pytest.approx(jacobi["J_ISE"], rel=1e-12)
+    assert report["metrics"]["J_E"] == pytest.approx(jacobi["J_E"], rel=1e-12)
+    assert png.is_file() and png.stat().st_size > 10_000
+    assert main(["hil", "medusa_fourier", "--remote", f"Controller={controller.address}", "--real-time-factor", "50",
+                 "--stop-time", "20", "--fmus", str(fmu_dir), "--deadline", "0.5"]) == 0
+    printed = capsys.readouterr().out
+    assert "J_ISE" in printed and "t_first" in printed and "link Controller" in printed
 
 
 def test_max_lost_ends_the_run_naming_the_link_and_the_count(controller, fmu_dir, tmp_path, capsys):
