@@ -44,6 +44,9 @@ def checked_scenario(path, system, stop_time, remote=()):
     loaded = load_scenario(path)
     stop = stop_time if stop_time is not None else system.stop_time
     check_scenario(loaded, system, system.start_time, stop if stop is not None else float("inf"), remote)
+    for name in sorted(set(loaded.links) - set(remote)):
+        system.warnings.append(f"{path}: links: {name} is not remote in this run (seacosim hil --remote "
+                               f"{name}=...): its network faults do not apply")
     return loaded
 
 

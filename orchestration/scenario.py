@@ -11,7 +11,7 @@ every refusal names the file, the line and the item:
       - {time: 200, bias: Controller.x, value: 2.0}         # added to what the connection brings
       - {time: 200, noise: Controller.y, value: 0.5}        # Gaussian, this standard deviation
       - {time: 400, release: Controller.x}                  # ends override, bias and noise
-    links:                       # components run remote (seacosim hil --remote); ignored by run
+    links:                       # components run remote (seacosim hil --remote); a warning elsewhere
       Controller:
         drop: 0.1                # probability that a packet is lost
         delay: 0.0               # s of wall time added to every packet
@@ -190,11 +190,13 @@ def check_scenario(scenario, system, start, stop, remote=()):
         component = system.components.get(event.component)
         if component is None:
             _fail(path, event.line, f"{where}: unknown component {event.component!r}")
-        if event.component in remote:
-            _fail(path, event.line, f"{where}: {event.component} is remote; events apply to simulated components")
         variable = next((v for v in component.model.modelVariables if v.name == event.variable), None)
         if variable is None:
             _fail(path, event.line, f"{where}: component {event.component} has no variable {event.variable!r}")
+        if event.component in remote and variable.causality != "input":
+            # an input goes out with the inputs the master sends; a parameter is the endpoint's own
+            _fail(path, event.line, f"{where}: {event.component} is remote; events apply to its inputs, its "
+                                    "parameters are set where it is served")
         if value_type(variable) not in ("Real", "Integer", "Enumeration"):
             _fail(path, event.line, f"{where}: {event.variable} is a {variable.type}, events take numbers")
         if event.action == "set":

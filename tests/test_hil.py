@@ -141,6 +141,36 @@ def test_hil_reports_the_homing_metrics_and_plots_as_run_does(controller, fmu_di
     assert "J_ISE" in printed and "t_first" in printed and "link Controller" in printed
 
 
+def test_events_on_a_remote_controllers_inputs_apply_as_they_do_in_process(controller, fmu_dir, tmp_path, capsys):
+    """Bias, noise, override and release on the served controller's inputs, as the README's example
+    has them: the HIL run equals `run`'s Jacobi run of the same scenario; its links under `run`
+    are a warning."""
+    from seacosim.orchestration.cosim import run_system
+
+    events = scenario(tmp_path, "version: 1\nseed: 7\nevents:\n"
+                                "  - {time: 30, set: Plant.current_y, value: -0.03}\n"
+                                "  - {time: 40, bias: Controller.x, value: 2.0}\n"
+                                "  - {time: 40, noise: Controller.y, value: 0.5}\n"
+                                "  - {time: 20, override: Controller.psi, value: 0.5}\n"
+                                "  - {time: 80, release: Controller.x}\n"
+                                "  - {time: 90, release: Controller.psi}\n"
+                                "links:\n  Controller: {deadline: 0.5}\n")
+    columns, rows, report = run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], factor=50.0,
+                                    scenario=events, stop_time=120.0, fmu_dir=fmu_dir)
+    assert len(report["events"]) == 6 and report["links"]["Controller"]["held_steps"] == 0
+    capsys.readouterr()
+    clean = run_system("medusa_fourier", algorithm=JACOBI, stop_time=120.0, fmu_dir=fmu_dir, scenario=events)
+    assert "links: Controller is not remote in this run" in capsys.readouterr().err
+    ours = np.array(rows)[:, [columns.index(c) for c in clean.columns]]
+    theirs = np.array(clean.rows)
+    assert ours.shape == theirs.shape == (1201, len(clean.columns))
+    assert np.max(np.abs(ours - theirs) / np.maximum(1.0, np.abs(theirs))) <= 1e-12
+    parameter = scenario(tmp_path, "version: 1\nevents:\n  - {time: 10, set: Controller.failed_thruster, value: 2}\n")
+    with pytest.raises(SystemFileError, match="Controller is remote; events apply to its inputs"):
+        run_hil("medusa_fourier", remotes=[f"Controller={controller.address}"], scenario=parameter, stop_time=20.0,
+                fmu_dir=fmu_dir)
+
+
 def test_max_lost_ends_the_run_naming_the_link_and_the_count(controller, fmu_dir, tmp_path, capsys):
     faults = scenario(tmp_path, "version: 1\nseed: 11\nlinks:\n  Controller: {drop: 0.1, deadline: 0.01}\n")
     output = tmp_path / "run.csv"
