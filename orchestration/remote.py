@@ -24,7 +24,6 @@ outage window of simulation time. A lost request means no answer, so each costs 
 import heapq
 import select
 import socket
-import sys
 import time
 from datetime import datetime, timezone
 from typing import NamedTuple
@@ -33,11 +32,11 @@ import numpy as np
 
 from seacosim.orchestration import wire
 from seacosim.orchestration.instance import RunError
+from seacosim.orchestration.rate_limited import RateLimitedLog
 from seacosim.orchestration.scenario import Link
 
 CONNECT_TIMEOUT = 5.0  # s for the endpoint's answer to INIT
 LINK_COLUMNS = ("received", "dropped", "late", "held", "failsafe")  # per step, as link.<name>
-PRINT_EVERY = 1.0  # s of wall time between two transition lines of one link on stderr
 
 
 class LinkColumn(NamedTuple):
@@ -47,12 +46,14 @@ class LinkColumn(NamedTuple):
 
 
 class RemoteInstance:
-    def __init__(self, component, address, link=None, seed=0, deadline=0.005, max_lost=None, max_failsafe_steps=None):
+    def __init__(self, component, address, link=None, seed=0, deadline=0.005, max_lost=None,
+                 max_failsafe_steps=None):
         self.name, self.model = component.name, component.model
         self.address = wire.parse_address(address) if isinstance(address, str) else address
         self.map = wire.port_map(self.model, self.name)
         variables = {v.name: v for v in self.model.modelVariables}
-        self.outputs = [variables[name] for name in self.map["outputs"]] + [LinkColumn(f"link.{c}") for c in LINK_COLUMNS]
+        self.outputs = [variables[name] for name in self.map["outputs"]] + \
+            [LinkColumn(f"link.{c}") for c in LINK_COLUMNS]
         self.inputs = {name: float(variables[name].start or 0.0) for name in self.map["inputs"]}
         self.link = link or Link()
         self.deadline = deadline
@@ -71,7 +72,7 @@ class RemoteInstance:
         self.max_lost, self.max_failsafe_steps = max_lost, max_failsafe_steps
         self.misses = []  # one record per step without a fresh answer
         self.status = dict.fromkeys(LINK_COLUMNS, 0)
-        self.printed_at, self.unprinted = -PRINT_EVERY, 0
+        self.stderr = RateLimitedLog()
 
     # -- the FMI calls the master makes --
 
@@ -227,13 +228,7 @@ class RemoteInstance:
     def _transition(self, state, t):
         self.state = "live" if state == "recovered" else state
         self.transitions.append({"time": t, "state": state})
-        now = time.monotonic()
-        if now - self.printed_at >= PRINT_EVERY:  # stdout may be JSON
-            more = f" ({self.unprinted} transitions since the last line)" if self.unprinted else ""
-            print(f"{self.name}: {state} at t = {t:g} s{more}", file=sys.stderr, flush=True)
-            self.printed_at, self.unprinted = now, 0
-        else:
-            self.unprinted += 1
+        self.stderr.line(f"{self.name}: {state} at t = {t:g} s")
 
     def report(self):
         lost = self.expected + 1 - self.stats["received"]  # requests (INIT included) never answered in time

@@ -25,6 +25,7 @@ from fmpy import read_model_description
 
 from seacosim.interrupts import check as check_interrupts, deferred
 from seacosim.orchestration import wire, workdirs
+from seacosim.orchestration.rate_limited import RateLimitedLog
 from seacosim.orchestration.instance import Instance
 from seacosim.orchestration.shipped import resolve_system
 from seacosim.orchestration.system import Component, SystemFileError, open_system
@@ -51,7 +52,6 @@ def served_component(target, fmu_dir=None):
 
 SESSION_IDLE = 5.0  # s without a packet from its master after which a session is over
 POLL = 0.2  # s between two looks for Ctrl-C while no packet comes
-LOG_EVERY = 1.0  # s between two stderr lines about foreign packets
 
 
 class Endpoint:
@@ -65,7 +65,7 @@ class Endpoint:
         self.socket.bind(address)
         self.instance, self.last = None, -1
         self.owner, self.owner_seen, self.idle = None, 0.0, idle  # the session's master and when it last sent
-        self.logged_at, self.unlogged = -LOG_EVERY, 0
+        self.stderr = RateLimitedLog()  # the lines about foreign packets
         self.stats = {"received": 0, "answered": 0, "malformed": 0, "stale": 0, "foreign": 0, "runs": 0}
 
     @property
@@ -94,14 +94,8 @@ class Endpoint:
         if self.owner is None or sender == self.owner:
             return False
         self.stats["foreign"] += 1
-        if now - self.logged_at >= LOG_EVERY:
-            more = f", {self.unlogged} more since the last line" if self.unlogged else ""
-            print(f"{self.component.name}: ignored a packet from {sender[0]}:{sender[1]}, not the session's master "
-                  f"{self.owner[0]}:{self.owner[1]} ({self.stats['foreign']} foreign in all{more})",
-                  file=sys.stderr, flush=True)
-            self.logged_at, self.unlogged = now, 0
-        else:
-            self.unlogged += 1
+        self.stderr.line(f"{self.component.name}: ignored a packet from {sender[0]}:{sender[1]}, not the session's "
+                         f"master {self.owner[0]}:{self.owner[1]} ({self.stats['foreign']} foreign in all)")
         return True
 
     def handle(self, packet, sender):
@@ -109,17 +103,17 @@ class Endpoint:
         if self._foreign(sender):
             return
         try:
-            kind, sequence, time, step, values = wire.decode(packet, self.counts)
+            kind, sequence, at, step, values = wire.decode(packet, self.counts)
         except wire.Malformed:
             self.stats["malformed"] += 1
             return
         if self.owner is None and kind != wire.INIT:  # no session: only an INIT starts one
             self.stats["stale"] += 1
             return
-        self.owner_seen = _now()
+        self.owner_seen = time.monotonic()
         try:
             if kind == wire.INIT:
-                self._start(time)
+                self._start(at)
                 self.owner, self.last = sender, 0
             elif kind == wire.BYE:
                 self._stop()
@@ -129,21 +123,21 @@ class Endpoint:
                 return
             else:
                 self.instance.set(self.map["inputs"], values)
-                self.instance.fmu.doStep(currentCommunicationPoint=time, communicationStepSize=step)
-                self.last, time = sequence, time + step
+                self.instance.fmu.doStep(currentCommunicationPoint=at, communicationStepSize=step)
+                self.last, at = sequence, at + step
             outputs = self.instance.get_outputs()
         except Exception as error:  # fmpy's FMICallException: no answer, the master's watchdog acts
             print(f"{self.component.name}: {error}", file=sys.stderr, flush=True)
             return
-        self.socket.sendto(wire.encode(wire.OUTPUTS, sequence, time, 0.0,
+        self.socket.sendto(wire.encode(wire.OUTPUTS, sequence, at, 0.0,
                                        [float(outputs[name]) for name in self.map["outputs"]]), sender)
         self.stats["answered"] += 1
 
-    def _start(self, time):
+    def _start(self, at):
         self._stop()
         self.instance = Instance(self.component)
         fmu = self.instance.fmu
-        fmu.setupExperiment(startTime=time)
+        fmu.setupExperiment(startTime=at)
         fmu.enterInitializationMode()
         if self.component.parameters:
             self.instance.set(list(self.component.parameters), list(self.component.parameters.values()))
@@ -159,10 +153,6 @@ class Endpoint:
     def close(self):
         self._stop()
         self.socket.close()
-
-
-def _now():
-    return time.monotonic()
 
 
 def serve(target, listen, fmu_dir=None, port_map=None):
