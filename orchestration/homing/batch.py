@@ -84,7 +84,8 @@ def simulate_batch(law, ic, coeffs, *, setup=HomingSetup(), plant=MedusaParams()
     out = np.empty((-(-n // BLOCK), 4, BLOCK))
     setup = typed(setup)
     compiled_kernel(law, int(setup.conditions.substeps))(
-        _blocks(ic, n), _blocks(coeffs, n), _without_conditions(setup), setup.conditions, typed(plant), typed(power), out
+        _blocks(ic, n), _blocks(coeffs, n), setup._replace(conditions=0), setup.conditions, typed(plant), typed(power),
+        out
     )
     return out.transpose(0, 2, 1).reshape(-1, 4)[:n]
 
@@ -95,11 +96,6 @@ def _blocks(rows, n):
     n_blocks = -(-n // BLOCK)
     padded = np.concatenate([rows, np.repeat(rows[-1:], n_blocks * BLOCK - n, axis=0)])
     return np.ascontiguousarray(padded.reshape(n_blocks, BLOCK, -1).transpose(0, 2, 1))
-
-
-def _without_conditions(setup):
-    """The fields of a HomingSetup but its conditions, as a plain tuple (batch_kernel.kernel)."""
-    return tuple(value for name, value in zip(setup._fields, setup) if name != "conditions")
 
 
 def typed(params):

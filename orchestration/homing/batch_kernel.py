@@ -23,7 +23,8 @@ block: they hold no loop of unknown length).
 @numba.njit(error_model="numpy", fastmath=True, cache=True)
 def run_block(ic, coeffs, setup, conditions, plant, power, out):
     """All n + 1 samples of BLOCK trajectories; ic (6, BLOCK), coeffs (n_coeffs, BLOCK), out (4, BLOCK)."""
-    setup = HomingSetup(setup[0], setup[1], setup[2], setup[3], PlantConditions(substeps, *conditions[1:]), setup[4])
+    setup = HomingSetup(setup.x_r, setup.y_r, setup.dT, setup.n_steps, PlantConditions(substeps, *conditions[1:]),
+                        setup.R_f)
     angles = blade_angle_terms(power)
     # One work array of constant shape (rows STATE.. above). Constant strides let LLVM prove
     # that the lanes j do not overlap, so it vectorises each j loop across trajectories.
@@ -64,7 +65,7 @@ def run_block(ic, coeffs, setup, conditions, plant, power, out):
 
 @numba.njit(parallel=True, cache=True)
 def kernel(ic, coeffs, setup, conditions, plant, power, out):
-    """`setup` is the HomingSetup without its conditions, which come apart: a parallel loop takes
-    no tuple that holds a tuple."""
+    """`setup` is the HomingSetup with 0 for its conditions, which come apart: a parallel loop
+    takes no tuple that holds a tuple."""
     for b in numba.prange(ic.shape[0]):
         run_block(ic[b], coeffs[b], setup, conditions, plant, power, out[b])
