@@ -79,7 +79,7 @@ EXPORT void fmi2FreeInstance(fmi2Component c) { free_instance(c); }
 
 EXPORT fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[]) {
     (void)on, (void)n, (void)categories;
-    return live(c) ? fmi2OK : fmi2Error; /* the slaves log what matters at every level */
+    return (fmi2Status)live(c); /* the slaves log what matters at every level */
 }
 
 EXPORT fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDefined, fmi2Real tol, fmi2Real start,
@@ -180,7 +180,7 @@ EXPORT fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind k, fmi2Sta
     return unsupported(c, "fmi2GetStatus (steps are synchronous)");
 }
 EXPORT fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind k, fmi2Real* v) {
-    if (!live(c) || !v || k != fmi2LastSuccessfulTime) return unsupported(c, "this fmi2GetRealStatus kind");
+    if (!v || k != fmi2LastSuccessfulTime) return unsupported(c, "this fmi2GetRealStatus kind");
     return slave_time(c, v, "fmi2GetRealStatus");
 }
 EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, fmi2Integer* v) {
@@ -188,7 +188,7 @@ EXPORT fmi2Status fmi2GetIntegerStatus(fmi2Component c, const fmi2StatusKind k, 
     return unsupported(c, "fmi2GetIntegerStatus");
 }
 EXPORT fmi2Status fmi2GetBooleanStatus(fmi2Component c, const fmi2StatusKind k, fmi2Boolean* v) {
-    if (!live(c) || !v || k != fmi2Terminated) return unsupported(c, "this fmi2GetBooleanStatus kind");
+    if (!v || k != fmi2Terminated) return unsupported(c, "this fmi2GetBooleanStatus kind");
     return slave_terminated(c, v, "fmi2GetBooleanStatus");
 }
 EXPORT fmi2Status fmi2GetStringStatus(fmi2Component c, const fmi2StatusKind k, fmi2String* v) {

@@ -66,7 +66,7 @@ EXPORT const char* fmi3GetVersion(void) { return "3.0"; }
 
 EXPORT fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String categories[]) {
     (void)on, (void)n, (void)categories;
-    return live(c) ? fmi3OK : fmi3Error; /* the slaves log what matters at every level */
+    return (fmi3Status)live(c); /* the slaves log what matters at every level */
 }
 
 EXPORT fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
@@ -147,7 +147,7 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoi
     if (eventHandlingNeeded) *eventHandlingNeeded = false;
     if (earlyReturn) *earlyReturn = false;
     if (terminateSimulation) *terminateSimulation = terminate != 0;
-    if (lastSuccessfulTime && live(c)) *lastSuccessfulTime = t;
+    if (lastSuccessfulTime) *lastSuccessfulTime = t;
     return (fmi3Status)status;
 }
 
@@ -155,9 +155,7 @@ EXPORT fmi3Status fmi3DoStep(fmi3Instance c, fmi3Float64 currentCommunicationPoi
 
 static int scalars(fmi3Instance c, size_t nvr, size_t n, const char* where) {
     if (nvr == n) return 1;
-    if (live(c))
-        log_error(&((Instance*)c)->host, ((Instance*)c)->name, "%s: %zu values for %zu value references (these "
-                                                                "FMUs' variables are scalars)", where, n, nvr);
+    refuse(c, "%s: %zu values for %zu value references (these FMUs' variables are scalars)", where, n, nvr);
     return 0;
 }
 
@@ -179,11 +177,9 @@ VALUES(String, fmi3String, STRING, "get_string", "set_string")
 
 /* A type these FMUs have no variable of: nothing to get or set, any reference is not one of it. */
 static int no_variables(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const char* type, const char* where) {
-    if (!live(c)) return fmi3Error;
-    if (nvr == 0) return fmi3OK;
-    log_error(&((Instance*)c)->host, ((Instance*)c)->name, "%s: value reference %u is not a variable of type %s (the "
-              "variables of seacosim FMUs are of the types Float64, Int32, Boolean and String)", where, vr ? vr[0] : 0u, type);
-    return fmi3Error;
+    if (nvr == 0) return live(c);
+    return refuse(c, "%s: value reference %u is not a variable of type %s (the variables of seacosim FMUs are of the "
+                     "types Float64, Int32, Boolean and String)", where, vr ? vr[0] : 0u, type);
 }
 
 #define NO_VALUES(Type, CType)                                                                                   \

@@ -11,8 +11,11 @@
  * - a Python exception in any call is logged with its message and gives Error (never Fatal),
  *   and the instance stays usable; the slave's checks of FMI's rules (fmi_slave.py) raise
  *   CallError, logged as the reason itself;
- * - a NULL instance, or a pointer that is not a live instance of this library (freed, say),
- *   gives Error; so does an FMU state pointer that is not a live state made by a seacosim FMU;
+ * - a NULL instance, or a pointer that is not a live instance of this library (freed, forged,
+ *   unmapped), gives Error; so does an FMU state pointer that is not a live state of this
+ *   library: pointers are looked up in the set of those handed out before any is dereferenced;
+ * - a host's calls on one instance run one at a time, whatever threads make them, and a free
+ *   waits for the call inside (FMI forbids both; a host's bug must not crash the process);
  * - a host without Python (a C program) needs no LD_PRELOAD: a self-contained FMU (seacosim
  *   build --self-contained) starts the interpreter it carries (resources/runtime/: libpython, the
  *   standard library its slave imports), isolated from the host's environment, with its home in
@@ -112,25 +115,133 @@ EXPORT pthread_mutex_t seacosim_python_start_lock = PTHREAD_MUTEX_INITIALIZER;
 __asm__(".type seacosim_python_start_lock, %gnu_unique_object");
 
 /* ---- one FMU instance ---- */
-#define INSTANCE_MAGIC 0x5EAC1A57u /* set while the instance lives: a freed or foreign pointer is refused */
 typedef struct {
-    unsigned magic;
-    PyObject* slave;    /* the slave instance (a CheckedSlave with its FMI binding) */
-    PyObject* cls;      /* its class, to build a fresh instance at Reset */
-    PyObject* strings;  /* the values of the last GetString, kept alive until the next one */
+    pthread_mutex_t lock; /* held for each call: a host's calls on one instance run one at a time */
+    int users;            /* calls inside or waiting (under registry_lock): the last one out frees */
+    int freed;            /* fmi2FreeInstance has run (under registry_lock) */
+    PyObject* slave;      /* the slave instance (a CheckedSlave with its FMI binding) */
+    PyObject* cls;        /* its class, to build a fresh instance at Reset */
+    PyObject* strings;    /* the values of the last GetString, kept alive until the next one */
     struct Host host;
     char name[256];
     char resources[PATH_MAX];
     int visible;
 } Instance;
 
-/* An FMU state: the slave's state object (a Python dict naming its FMU) behind a tag, so that
- * a pointer that is no state of these FMUs (freed, or another tool's) is refused, not used. */
-#define STATE_MAGIC 0x5EAC57A7u
+/* An FMU state: the slave's state object (a Python dict naming its FMU). */
 typedef struct {
-    unsigned magic;
     PyObject* value;
 } State;
+
+/* ---- the pointers this library handed out and that are still live: a host's pointer is looked
+ *      up here before it is dereferenced, so that a freed, foreign or garbage pointer (even one
+ *      to bytes that look like ours) is refused, never read ---- */
+typedef struct {
+    void** slots; /* open addressing, linear probing; NULL is empty */
+    size_t capacity, count;
+} PointerSet;
+
+/* A binary's instances are its own; the states are those of every seacosim FMU in the process
+ * (GNU unique objects, like seacosim_python_start_lock), so that a state of another FMU reaches
+ * the slave, which names both FMUs in its refusal. _v1: the layout of PointerSet and State. */
+static PointerSet live_instances;
+EXPORT PointerSet seacosim_live_states_v1;
+__asm__(".type seacosim_live_states_v1, %gnu_unique_object");
+EXPORT pthread_mutex_t seacosim_registry_lock_v1 = PTHREAD_MUTEX_INITIALIZER;
+__asm__(".type seacosim_registry_lock_v1, %gnu_unique_object");
+#define live_states seacosim_live_states_v1
+#define registry_lock seacosim_registry_lock_v1
+
+static size_t slot_of(const PointerSet* set, const void* p) {
+    return (size_t)(((uintptr_t)p >> 4) * 0x9E3779B97F4A7C15ull) & (set->capacity - 1);
+}
+
+static int set_has(const PointerSet* set, const void* p) {
+    if (!p || !set->capacity) return 0;
+    for (size_t i = slot_of(set, p); set->slots[i]; i = (i + 1) & (set->capacity - 1))
+        if (set->slots[i] == p) return 1;
+    return 0;
+}
+
+static int set_add(PointerSet* set, void* p) {
+    if (2 * (set->count + 1) > set->capacity) { /* at most half full */
+        PointerSet grown = {calloc(set->capacity ? 2 * set->capacity : 64, sizeof(void*)),
+                            set->capacity ? 2 * set->capacity : 64, 0};
+        if (!grown.slots) return 0;
+        for (size_t i = 0; i < set->capacity; ++i)
+            if (set->slots[i]) set_add(&grown, set->slots[i]);
+        free(set->slots);
+        *set = grown;
+    }
+    size_t i = slot_of(set, p);
+    while (set->slots[i]) i = (i + 1) & (set->capacity - 1);
+    set->slots[i] = p;
+    set->count++;
+    return 1;
+}
+
+/* Remove p (1 if it was there); the entries after it move back, so no lookup stops early. */
+static int set_remove(PointerSet* set, const void* p) {
+    if (!set_has(set, p)) return 0;
+    size_t mask = set->capacity - 1, i = slot_of(set, p);
+    while (set->slots[i] != p) i = (i + 1) & mask;
+    set->slots[i] = NULL;
+    for (size_t j = (i + 1) & mask; set->slots[j]; j = (j + 1) & mask) {
+        size_t home = slot_of(set, set->slots[j]);
+        if (((j - home) & mask) >= ((j - i) & mask)) { /* its home is at or before the gap */
+            set->slots[i] = set->slots[j];
+            set->slots[j] = NULL;
+            i = j;
+        }
+    }
+    set->count--;
+    return 1;
+}
+
+static int registered(PointerSet* set, void* p, int add) {
+    pthread_mutex_lock(&registry_lock);
+    int done = add ? set_add(set, p) : set_remove(set, p);
+    pthread_mutex_unlock(&registry_lock);
+    return done;
+}
+
+static int is_live_state(const void* p) {
+    pthread_mutex_lock(&registry_lock);
+    int live = set_has(&live_states, p);
+    pthread_mutex_unlock(&registry_lock);
+    return live;
+}
+
+/* The end of a call: the instance's lock given up; the last call out of a freed instance frees it. */
+static void leave(Instance* inst) {
+    pthread_mutex_unlock(&inst->lock);
+    pthread_mutex_lock(&registry_lock);
+    int last = --inst->users == 0 && inst->freed;
+    pthread_mutex_unlock(&registry_lock);
+    if (last) {
+        pthread_mutex_destroy(&inst->lock);
+        free(inst);
+    }
+}
+
+/* The start of a call: the live instance behind a host's pointer with its lock held (calls on
+ * it wait for each other, and a free waits for the call inside), or NULL. */
+static Instance* enter(void* c) {
+    pthread_mutex_lock(&registry_lock);
+    Instance* inst = set_has(&live_instances, c) ? c : NULL;
+    if (inst) inst->users++;
+    pthread_mutex_unlock(&registry_lock);
+    if (!inst) return NULL;
+    pthread_mutex_lock(&inst->lock);
+    pthread_mutex_lock(&registry_lock);
+    int freed = inst->freed; /* freed while this call waited */
+    pthread_mutex_unlock(&registry_lock);
+    if (freed) {
+        leave(inst);
+        return NULL;
+    }
+    return inst;
+}
 
 static void log_error(const Host* host, const char* instance, const char* fmt, ...) {
     char message[4 * PATH_MAX];
@@ -554,6 +665,17 @@ static PyObject* new_slave(Instance* inst) {
     return slave;
 }
 
+/* Drop the instance's Python objects, its queued log messages sent first. */
+static void release_objects(Instance* inst) {
+    int gil = py_PyGILState_Ensure();
+    flush_log(inst);
+    PyObject* objects[] = {inst->slave, inst->cls, inst->strings};
+    for (size_t i = 0; i < sizeof objects / sizeof *objects; ++i)
+        if (objects[i]) py_Py_DecRef(objects[i]);
+    inst->slave = inst->cls = inst->strings = NULL;
+    py_PyGILState_Release(gil);
+}
+
 /* A new instance of the FMU whose resources folder is `resources` (a local path), or NULL with
  * the reason logged: its loader.txt names the slave (module:Class) and the token (GUID) the
  * host must give. */
@@ -581,7 +703,6 @@ static Instance* instantiate(const Host* host, const char* name, const char* tok
     if (!verify_bundle(resources, host, name)) return NULL;
     Instance* inst = calloc(1, sizeof *inst);
     if (!inst) return NULL;
-    inst->magic = INSTANCE_MAGIC;
     if (host) inst->host = *host;
     snprintf(inst->name, sizeof inst->name, "%s", name ? name : "");
     snprintf(inst->resources, sizeof inst->resources, "%s", resources);
@@ -605,20 +726,32 @@ static Instance* instantiate(const Host* host, const char* name, const char* tok
     }
     flush_log(inst);
     py_PyGILState_Release(gil);
+    pthread_mutexattr_t recursive; /* a host's logger may call the instance back */
+    pthread_mutexattr_init(&recursive);
+    pthread_mutexattr_settype(&recursive, PTHREAD_MUTEX_RECURSIVE);
+    pthread_mutex_init(&inst->lock, &recursive);
+    pthread_mutexattr_destroy(&recursive);
+    if (!registered(&live_instances, inst, 1)) {
+        log_error(host, name, "out of memory for the table of live instances");
+        release_objects(inst);
+        pthread_mutex_destroy(&inst->lock);
+        free(inst);
+        return NULL;
+    }
     return inst;
 }
 
+/* Free an instance once the call inside it (on another thread: a host's bug) is done: later
+ * calls with its pointer are refused. */
 static void free_instance(void* c) {
-    Instance* inst = c;
-    if (!inst || inst->magic != INSTANCE_MAGIC) return;
-    inst->magic = 0;
-    int gil = py_PyGILState_Ensure();
-    flush_log(inst);
-    PyObject* objects[] = {inst->slave, inst->cls, inst->strings};
-    for (size_t i = 0; i < sizeof objects / sizeof *objects; ++i)
-        if (objects[i]) py_Py_DecRef(objects[i]);
-    py_PyGILState_Release(gil);
-    free(inst);
+    Instance* inst = enter(c);
+    if (!inst) return;
+    pthread_mutex_lock(&registry_lock);
+    set_remove(&live_instances, inst);
+    inst->freed = 1;
+    pthread_mutex_unlock(&registry_lock);
+    release_objects(inst);
+    leave(inst);
 }
 
 /* The status of a slave call from its result (a new reference, released here; NULL: the
@@ -635,18 +768,39 @@ static int finish(Instance* inst, PyObject* result, const char* where) {
     return status;
 }
 
-static int live(void* c) { return c && ((Instance*)c)->magic == INSTANCE_MAGIC; }
-
-#define GUARD(c)                              \
-    Instance* inst = (c);                     \
-    if (!live(inst)) return STATUS_ERROR;     \
+/* A call's start (the live instance entered, then the GIL) and its end, in the reverse order. */
+#define GUARD(c)                               \
+    Instance* inst = enter(c);                 \
+    if (!inst) return STATUS_ERROR;            \
     int gil = py_PyGILState_Ensure();
 #define RETURN(status)               \
     do {                             \
         int s_ = (status);           \
         py_PyGILState_Release(gil);  \
+        leave(inst);                 \
         return s_;                   \
     } while (0)
+
+/* Error, with the reason logged where c is a live instance. */
+__attribute__((format(printf, 2, 3))) static int refuse(void* c, const char* fmt, ...) {
+    Instance* inst = enter(c);
+    if (!inst) return STATUS_ERROR;
+    char message[1024];
+    va_list args;
+    va_start(args, fmt);
+    vsnprintf(message, sizeof message, fmt, args);
+    va_end(args);
+    log_error(&inst->host, inst->name, "%s", message);
+    leave(inst);
+    return STATUS_ERROR;
+}
+
+/* OK for a live instance, Error for any other pointer. */
+static int live(void* c) {
+    Instance* inst = enter(c);
+    if (inst) leave(inst);
+    return inst ? STATUS_OK : STATUS_ERROR;
+}
 
 static int call_slave(void* c, const char* method, const char* where) {
     GUARD(c)
@@ -782,12 +936,14 @@ static int set_values(void* c, const unsigned int vr[], size_t n, enum kind kind
     RETURN(finish(inst, result, where));
 }
 
-/* ---- FMU state: the slave's state object, held as a Python reference in a tagged State ---- */
+/* ---- FMU state: the slave's state object, held as a Python reference in a State that
+ *      live_states lists ---- */
 
-/* The State behind a host's pointer, or NULL with the reason logged (GIL held or not needed). */
+/* The State behind a host's pointer, or NULL with the reason logged (GIL held: a state is
+ * freed only under it, so it stays live while the caller uses it). */
 static State* live_state(Instance* inst, void* pointer, const char* where) {
     State* state = pointer;
-    if (!state || state->magic != STATE_MAGIC || !state->value) {
+    if (!is_live_state(state)) {
         log_error(&inst->host, inst->name, "%s: %p is not a live FMU state of a seacosim FMU (NULL, freed, "
                                            "or made by another FMU)", where, pointer);
         return NULL;
@@ -799,13 +955,18 @@ static State* live_state(Instance* inst, void* pointer, const char* where) {
  * FMI asks; Error with the reason logged if *pointer is not one of ours. */
 static int hand_out(Instance* inst, void** pointer, PyObject* value, const char* where) {
     State* state = *pointer ? live_state(inst, *pointer, where) : calloc(1, sizeof(State));
+    if (state && !*pointer && !registered(&live_states, state, 1)) {
+        log_error(&inst->host, inst->name, "%s: out of memory for the table of live states", where);
+        free(state);
+        state = NULL;
+    }
     if (!state) {
         py_Py_DecRef(value);
         return STATUS_ERROR;
     }
-    if (state->value) py_Py_DecRef(state->value);
-    state->magic = STATE_MAGIC;
+    PyObject* old = state->value; /* released after the swap: its destructor may run Python code */
     state->value = value;
+    if (old) py_Py_DecRef(old);
     *pointer = state;
     return STATUS_OK;
 }
@@ -833,12 +994,10 @@ static int free_state(void* c, void** pointer, const char* where) {
     GUARD(c)
     if (!pointer || !*pointer) RETURN(STATUS_OK); /* nothing to free */
     State* state = live_state(inst, *pointer, where);
-    if (!state) RETURN(STATUS_ERROR);
-    py_Py_DecRef(state->value);
-    state->magic = 0;
-    state->value = NULL;
-    free(state);
+    if (!state || !registered(&live_states, state, 0)) RETURN(STATUS_ERROR);
     *pointer = NULL;
+    py_Py_DecRef(state->value);
+    free(state);
     RETURN(STATUS_OK);
 }
 
@@ -910,11 +1069,6 @@ __attribute__((unused)) static int slave_terminated(void* c, int* terminated, co
     RETURN(STATUS_OK);
 }
 
-static int unsupported(void* c, const char* what) {
-    if (!live(c)) return STATUS_ERROR;
-    Instance* inst = c;
-    log_error(&inst->host, inst->name, "%s is not supported by this FMU", what);
-    return STATUS_ERROR;
-}
+static int unsupported(void* c, const char* what) { return refuse(c, "%s is not supported by this FMU", what); }
 
 #endif
