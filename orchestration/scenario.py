@@ -28,10 +28,12 @@ from there. `set` and `override` take a number; a fixed parameter cannot change 
 and is refused (the FMU's modelDescription says which parameters are tunable).
 """
 
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from seacosim.input_files import MiB, read_bounded
 from seacosim.orchestration.system import SystemFileError, checked_value, value_type
 
 VERSION = 1
@@ -39,6 +41,8 @@ ACTIONS = ("set", "override", "bias", "noise", "release")
 LINK_FAULTS = ("drop", "delay", "jitter", "duplicate", "reorder")
 LINK_KEYS = LINK_FAULTS + ("outage", "hold", "deadline", "failsafe")
 _EPS = 1e-9
+# a scenario is typed or generated, not recorded: 16 MiB holds some 300 000 events
+MAX_BYTES = 16 * MiB
 
 
 @dataclass
@@ -86,33 +90,64 @@ def _number(path, line, what, value, low=None, high=None):
     return float(value)
 
 
+def _loader(text):
+    """A YAML loader of plain values (libyaml's where installed) that refuses a key given twice."""
+    import yaml
+
+    class Loader(getattr(yaml, "CSafeLoader", yaml.SafeLoader)):
+        def construct_mapping(self, node, deep=False):
+            first = {}
+            for key_node, _ in node.value:
+                key = key_node.value if isinstance(key_node, yaml.ScalarNode) else id(key_node)
+                if key in first:
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"key {key!r} given twice (first on line {first[key]})", key_node.start_mark)
+                first[key] = key_node.start_mark.line + 1
+            return super().construct_mapping(node, deep)
+
+    return Loader(text)
+
+
+def _parse(path, text):
+    """(root node, data) of a scenario's text, read once: the nodes give the lines of refusals."""
+    import yaml
+
+    loader = _loader(text)
+    try:
+        root = loader.get_single_node()
+        return root, loader.construct_document(root) if root is not None else None
+    except yaml.YAMLError as error:
+        mark = getattr(error, "problem_mark", None)
+        problem = getattr(error, "problem", None) or str(error)
+        if not isinstance(error, yaml.constructor.ConstructorError):
+            problem = f"not YAML or JSON: {problem}"
+        elif "constructor for the tag" in problem:  # !!python/object and the like: never built
+            problem += " (scenario files hold plain values only)"
+        _fail(path, mark.line + 1 if mark else 1, problem)
+    finally:
+        loader.dispose()
+
+
 def load_scenario(path):
     """Read and check the form of a scenario file (not yet against a system: `check_scenario`)."""
     import yaml
 
+    data = read_bounded(path, MAX_BYTES, "scenario", SystemFileError)
     try:
-        text = open(path).read()
-        root = yaml.compose(text)
-    except OSError as error:
-        raise SystemFileError(f"scenario {path}: {error.strerror}") from None
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        _fail(path, mark.line + 1 if mark else 1, f"not YAML or JSON: {getattr(error, 'problem', error)}")
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        _fail(path, data[:error.start].count(b"\n") + 1, f"not UTF-8 text (byte {error.start})")
+    root, data = _parse(path, text)
     if root is None or not isinstance(root, yaml.MappingNode):
         _fail(path, 1, "expected a mapping with 'version' and 'events'")
     nodes = {key.value: value for key, value in root.value}
     unknown = sorted(set(nodes) - {"version", "seed", "events", "links"})
     if unknown:
         _fail(path, nodes[unknown[0]].start_mark.line + 1, f"unknown key {unknown[0]!r}")
-    try:
-        data = yaml.safe_load(text)  # safe: a tag such as !!python/object is refused, never built
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        _fail(path, mark.line + 1 if mark else 1, f"{getattr(error, 'problem', None) or 'not YAML or JSON'}"
-              f"{' (scenario files hold plain values only)' if 'constructor' in str(error) else ''}")
-    if data.get("version") != VERSION:
+    version = data.get("version")
+    if isinstance(version, bool) or version != VERSION:  # True == 1 in Python, not in a scenario
         _fail(path, nodes["version"].start_mark.line + 1 if "version" in nodes else 1,
-              f"version must be {VERSION}, got {data.get('version')!r}")
+              f"version must be {VERSION}, got {version!r}")
     seed = data.get("seed", 0)
     if isinstance(seed, bool) or not isinstance(seed, int):
         _fail(path, nodes["seed"].start_mark.line + 1, f"seed = {seed!r} is not an integer")
@@ -190,12 +225,13 @@ def _link(path, line, settings):
 def check_scenario(scenario, system, start, stop, remote=()):
     """Refuse events and links that cannot apply to this system, naming the line."""
     path = scenario.path
+    variables = {name: {v.name: v for v in c.model.modelVariables} for name, c in system.components.items()}
+    connected = {(c.target, c.input) for c in system.connections}
     for event in scenario.events:
         where = f"{event.action} {event.component}.{event.variable}"
-        component = system.components.get(event.component)
-        if component is None:
+        if event.component not in system.components:
             _fail(path, event.line, f"{where}: unknown component {event.component!r}")
-        variable = next((v for v in component.model.modelVariables if v.name == event.variable), None)
+        variable = variables[event.component].get(event.variable)
         if variable is None:
             _fail(path, event.line, f"{where}: component {event.component} has no variable {event.variable!r}")
         if event.component in remote and variable.causality != "input":
@@ -215,14 +251,13 @@ def check_scenario(scenario, system, start, stop, remote=()):
                 checked_value(event.component, variable, event.value)
             except SystemFileError as error:
                 _fail(path, event.line, f"{where}: {str(error).split(': ', 1)[1]}")
-            if any(c.target == event.component and c.input == event.variable for c in system.connections):
+            if (event.component, event.variable) in connected:
                 _fail(path, event.line, f"{where}: {event.variable} is connected, and the connection would "
                                         "overwrite the value at the next step (use override)")
         elif variable.causality != "input":
             _fail(path, event.line, f"{where}: {event.variable} is a {variable.causality}; {event.action} "
                                     "applies to inputs")
-        elif event.action in ("bias", "noise") and not any(
-                c.target == event.component and c.input == event.variable for c in system.connections):
+        elif event.action in ("bias", "noise") and (event.component, event.variable) not in connected:
             _fail(path, event.line, f"{where}: {event.variable} is not connected; {event.action} adds to what "
                                     "a connection brings (use set or override)")
         if not start - _EPS <= event.time <= stop + _EPS:
@@ -241,7 +276,9 @@ class ScenarioRun:
     of the events applied (time, component, variable, action, value)."""
 
     def __init__(self, scenario):
-        self.pending = list(scenario.events)
+        self.pending = {}  # component -> its events not yet applied, in time order
+        for event in scenario.events:
+            self.pending.setdefault(event.component, deque()).append(event)
         self.rng = np.random.default_rng(scenario.seed)
         self.persistent = {}  # (component, input) -> (action, value)
         self.log = []
@@ -250,9 +287,9 @@ class ScenarioRun:
         """The (names, values) to set on `component` at t: the connections' values as adjusted by
         overrides, biases and noise, plus the parameters and inputs events set now."""
         names, values = list(names), list(values)
-        due = [e for e in self.pending if e.component == component and e.time <= t + _EPS]
-        for event in due:
-            self.pending.remove(event)
+        pending = self.pending.get(component, ())
+        while pending and pending[0].time <= t + _EPS:
+            event = pending.popleft()
             self.log.append({"time": t, "component": component, "variable": event.variable, "action": event.action,
                              "value": event.value})
             key = (component, event.variable)

@@ -3,6 +3,8 @@ parameters give, logged in the results, and refused before the run when they can
 
 import csv
 import json
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -10,6 +12,7 @@ import pytest
 from seacosim.cli import main
 from seacosim.controllers.fourier_homing.model import fourier_law
 from seacosim.orchestration.cosim import run_system
+from seacosim.orchestration.scenario import MAX_BYTES
 from seacosim.orchestration.homing.laws import law_coefficients
 
 
@@ -99,6 +102,12 @@ def test_events_appear_in_the_results(tmp_path, fmu_dir, capsys):
     ("version: 2\nevents: []\n", "line 1: version must be 1"),
     ("version: 1\nevents: [\n", "not YAML or JSON"),
     ("version: 1\nlinks:\n  Controller: {drop: 2}\n", "line 3: drop = 2 is outside [0.0, 1.0]"),
+    ("version: true\nevents: []\n", "line 1: version must be 1, got True"),
+    ("version: 1\nevents:\n  - {time: 1, time: 2, set: Plant.fault_time, value: 1}\n",
+     "line 3: key 'time' given twice (first on line 3)"),
+    ("version: 1\nseed: 1\nevents: []\nseed: 2\n", "line 4: key 'seed' given twice (first on line 2)"),
+    ("version: 1\nevents:\n  - !!python/object/apply:os.system [true]\n",
+     "line 3: could not determine a constructor for the tag"),
 ])
 def test_bad_scenario_is_refused_before_the_run_naming_the_line(tmp_path, fmu_dir, capsys, text, message):
     scenario = scenario_file(tmp_path, text)
@@ -108,3 +117,39 @@ def test_bad_scenario_is_refused_before_the_run_naming_the_line(tmp_path, fmu_di
     error = capsys.readouterr().err
     assert f"scenario {scenario}" in error and message in error
     assert not output.exists()  # refused before anything ran
+
+
+@pytest.mark.parametrize("kind", ["FIFO", "/dev/zero", "folder", "too large"])
+def test_a_scenario_that_is_no_bounded_regular_file_is_refused_at_once(tmp_path, fmu_dir, capsys, kind):
+    """Nothing is read from a FIFO (it would block for ever) nor from a device (it never ends)."""
+    path = {"FIFO": tmp_path / "fifo.yaml", "/dev/zero": Path("/dev/zero"), "folder": tmp_path,
+            "too large": tmp_path / "big.yaml"}[kind]
+    if kind == "FIFO":
+        os.mkfifo(path)
+    if kind == "too large":
+        with open(path, "wb") as f:
+            f.truncate(MAX_BYTES + 1)
+    assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), "--scenario", str(path)]) == 2
+    error = capsys.readouterr().err
+    expected = {"FIFO": "not a regular file (a FIFO)", "/dev/zero": "not a regular file (a character device)",
+                "folder": "not a regular file (a folder)", "too large": "16777217 bytes, more than the 16 MiB a scenario may have"}
+    assert f"scenario {path}: {expected[kind]}" in error, error
+
+
+def test_events_are_applied_in_time_linear_in_their_number(tmp_path, fmu_dir):
+    """100 000 events on one input, each looked at once: the pending events of a component are a
+    queue in time order, not scanned at every step."""
+    from seacosim.orchestration.scenario import ScenarioRun, load_scenario
+
+    lines = ["version: 1", "events:"] + [f"  - {{time: {k * 0.01:.2f}, override: Controller.x, value: {k}}}"
+                                          for k in range(100_000)]
+    scenario = load_scenario(scenario_file(tmp_path, "\n".join(lines) + "\n"))
+    events = ScenarioRun(scenario)
+    looked = []
+    pending = events.pending["Controller"]
+    for step in range(1001):
+        before = len(pending)
+        names, values = events.values_for("Controller", step * 1.0, ["x"], [0.0])
+        looked.append(before - len(pending))
+        assert values == [min(100 * step, 99_999)]
+    assert sum(looked) == 100_000 and len(events.log) == 100_000
