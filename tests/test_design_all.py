@@ -46,7 +46,10 @@ def test_cli_design_writes_the_table_and_the_sweep(tmp_path, monkeypatch, capsys
 
 
 @pytest.mark.parametrize("text, message", [("0.05:0.95:0", "step > 0"), ("0:0.5:0.1", "lie in (0, 1)"),
-                                           ("0.2,0.2", "appears twice"), ("a:b:c", "expected first:last:step")])
+                                           ("0.2,0.2", "appears twice"), ("a:b:c", "expected first:last:step"),
+                                           ("0.05:0.95:1e-9", "more than 1000 lambdas"),
+                                           ("0.05:inf:0.1", "finite numbers"), ("0.1:0.5:nan", "finite numbers"),
+                                           (",".join(["0.5"] * 2000), "more than 1000 lambdas")])
 def test_bad_lambdas_are_refused_naming_the_option(text, message, capsys):
     with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
         parse_lambdas(text)

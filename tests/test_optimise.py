@@ -182,7 +182,42 @@ DAMAGE = {
     "an npz from something else": lambda good: _foreign_npz(),
     "a population of another size": lambda good: _with_array(good, "X", np.zeros((3, 11))),
     "a broken generator state": lambda good: _with_array(good, "rng_state", np.array('{"bit_generator": "MT19937"}')),
+    "X nan": lambda good: _with_values(good, "X", np.nan),
+    "X inf": lambda good: _with_values(good, "X", np.inf),
+    "X 1e308": lambda good: _with_values(good, "X", 1e308),
+    "F nan": lambda good: _with_values(good, "F", np.nan),
+    "F -inf": lambda good: _with_values(good, "F", -np.inf),
+    "F -5": lambda good: _with_values(good, "F", -5.0),
+    "history nan": lambda good: _with_values(good, "history", np.nan),
+    "an array declaring 1.5 GB": lambda good: _declaring(good, "X", (200_000_000,)),
 }
+
+
+def _with_values(data, name, value):
+    """The checkpoint with the first entry of array `name` set to `value`."""
+    import io
+
+    with np.load(io.BytesIO(data), allow_pickle=False) as arrays:
+        changed = arrays[name].copy()
+    changed.flat[0] = value
+    return _with_array(data, name, changed)
+
+
+def _declaring(data, name, shape):
+    """The checkpoint whose member `name` declares `shape` in its .npy header, its data unchanged."""
+    import io
+    import zipfile
+
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(data)) as source, zipfile.ZipFile(buffer, "w") as copy:
+        for info in source.infolist():
+            member = source.read(info)
+            if info.filename == f"{name}.npy":
+                header = io.BytesIO()
+                np.lib.format.write_array_header_1_0(header, {"descr": "<f8", "fortran_order": False, "shape": shape})
+                member = header.getvalue() + member[len(header.getvalue()):]
+            copy.writestr(info, member)
+    return buffer.getvalue()
 
 
 @pytest.mark.parametrize("damage", DAMAGE)

@@ -13,6 +13,7 @@ GA's random generator. A resumed run rebuilds pymoo's GA from the settings and h
 population and generator state, so it goes on exactly as the uninterrupted run would have.
 """
 
+import io
 import json
 import os
 import tempfile
@@ -26,6 +27,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from seacosim.controllers.fourier_homing.model import N_COEFFICIENTS
+from seacosim.input_files import MiB, read_bounded
 from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.closed_loop import HomingSetup
 from seacosim.orchestration.homing.metrics import total_cost
@@ -153,6 +155,9 @@ CHECKPOINT_FORMAT = "seacosim optimise checkpoint 1"
 # name -> dtype kind of every array a checkpoint holds: nothing more, nothing less
 _ARRAYS = {"format": "U", "settings": "U", "seed_theta": "f", "seed_J_max": "f", "generation": "i",
            "history": "f", "X": "f", "F": "f", "rng_state": "U"}
+# a population of 10 000 over 100 000 generations is some 10 MiB: more is no checkpoint of ours,
+# for the file and for what its arrays declare they hold (checked before any is loaded)
+MAX_BYTES = 64 * MiB
 
 
 def _to_arrays(run, settings, seed_theta):
@@ -190,7 +195,7 @@ def _save(path, arrays):
 
 def _load(path, settings, seed_theta):
     """The run saved in `path`, or None where there is none yet."""
-    if not path or not Path(path).is_file():
+    if not path or not os.path.lexists(path):  # anything there but a checkpoint is refused, not replaced
         return None
     arrays = _read(path)
     saved = _saved_settings(path, arrays["settings"])
@@ -206,17 +211,20 @@ def _load(path, settings, seed_theta):
 
 def _read(path):
     """The checkpoint's arrays, each present with its dtype kind; ValueError for anything else."""
-    with open(path, "rb") as f:
-        head = f.read(4)
+    data = read_bounded(path, MAX_BYTES, "checkpoint")
     # only a zip goes on to np.load: anything else (a pickle, say) is refused unread, and not with
     # numpy's hint that it could be unpickled
-    if head != b"PK\x03\x04":
-        raise _not_a_checkpoint(path, f"no .npz file: it begins with {head!r}; a pickle, say, is never loaded")
+    if data[:4] != b"PK\x03\x04":
+        raise _not_a_checkpoint(path, f"no .npz file: it begins with {data[:4]!r}; a pickle, say, is never loaded")
     try:
-        with np.load(path, allow_pickle=False) as npz:  # nor is an object array inside the zip
-            arrays = {name: npz[name] for name in npz.files}
+        oversized = _oversized_member(data)
+        if not oversized:
+            with np.load(io.BytesIO(data), allow_pickle=False) as npz:  # nor is an object array inside the zip
+                arrays = {name: npz[name] for name in npz.files}
     except (OSError, ValueError, EOFError, RuntimeError, zipfile.BadZipFile, zlib.error) as error:
         raise _not_a_checkpoint(path, f"unreadable: {type(error).__name__}: {error}") from None
+    if oversized:
+        raise _not_a_checkpoint(path, oversized)
     if set(arrays) != set(_ARRAYS):
         raise _not_a_checkpoint(path, f"it holds the arrays {sorted(arrays)}, not {sorted(_ARRAYS)}")
     wrong = [name for name, kind in _ARRAYS.items() if arrays[name].dtype.kind != kind]
@@ -225,6 +233,25 @@ def _read(path):
     if arrays["format"].ndim != 0 or str(arrays["format"]) != CHECKPOINT_FORMAT:
         raise _not_a_checkpoint(path, f"format {arrays['format']!s:.80}, expected {CHECKPOINT_FORMAT!r}")
     return arrays
+
+
+def _oversized_member(data):
+    """What is wrong where the members' .npy headers declare more than MAX_BYTES in all, or more
+    than a member holds, read before numpy allocates what they declare (1.5 GB for a 1.5 MB
+    file, say); None where nothing is."""
+    declared = 0
+    with zipfile.ZipFile(io.BytesIO(data)) as archive:
+        for info in archive.infolist():
+            with archive.open(info) as member:
+                version = np.lib.format.read_magic(member)
+                header = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                          else np.lib.format.read_array_header_2_0)
+                shape, _, dtype = header(member, max_header_size=10_000)
+                size = int(np.prod(shape, dtype=object)) * dtype.itemsize
+                declared += size
+                if declared > MAX_BYTES or size > info.file_size:
+                    return f"{info.filename} declares {size} bytes ({shape}, {dtype}) in a member of {info.file_size}"
+    return None
 
 
 def _not_a_checkpoint(path, what):
@@ -255,6 +282,24 @@ def _check_shapes(path, arrays, settings):
     for name, shape in expected.items():
         if arrays[name].shape != shape:
             raise _not_a_checkpoint(path, f"{name} has shape {arrays[name].shape}, expected {shape}")
+    _check_values(path, arrays)
+
+
+def _check_values(path, arrays):
+    """What a run writes: a population inside the search box, costs finite and >= 0, the best
+    cost after each generation non-increasing (the GA is elitist) and that of the population."""
+    X, F, history = arrays["X"], arrays["F"], arrays["history"]
+    if not (np.isfinite(X).all() and (X >= LOWER).all() and (X <= UPPER).all()):
+        raise _not_a_checkpoint(path, f"a population member is not finite or lies outside the search box (b0 in "
+                                      f"[{LOWER[0]:g}, {UPPER[0]:g}], the others in [{LOWER[1]:g}, {UPPER[1]:g}])")
+    for name, values in (("F", F), ("history", history)):
+        if not (np.isfinite(values).all() and (values >= 0).all()):
+            raise _not_a_checkpoint(path, f"{name} holds costs that are not finite and >= 0")
+    if (np.diff(history) > 0).any() or history[-1] != F.min():
+        raise _not_a_checkpoint(path, "its history is not the non-increasing best cost of its population")
+    seed = arrays["seed_J_max"]
+    if not (np.isfinite(seed) and seed >= 0) and not (np.isnan(seed) and arrays["seed_theta"].size == 0):
+        raise _not_a_checkpoint(path, f"seed J_max {seed} is not a cost")
 
 
 def _restore(path, algorithm, arrays):

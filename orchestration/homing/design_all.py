@@ -17,20 +17,26 @@ from seacosim.orchestration.executor import sweep
 from seacosim.orchestration.homing.design import optimise
 
 
+MAX_LAMBDAS = 1000  # lambdas are kept to 6 decimals: a finer grid would repeat them anyway
+
+
 def parse_lambdas(text):
     """'0.05:0.95:0.05' (first:last:step, last included) or '0.05,0.5,0.95' -> sorted lambdas, each
     in (0, 1); ValueError naming the option otherwise."""
     try:
         if ":" in text:
             first, last, step = (float(v) for v in text.split(":"))
-            if not step > 0 or not last >= first:
-                raise ValueError("a step > 0 and last >= first")
-            count = int(np.floor((last - first) / step + 1e-9)) + 1
+            if not (np.isfinite([first, last, step]).all() and step > 0 and last >= first):
+                raise ValueError("finite numbers, a step > 0 and last >= first")
+            count = int(np.floor(min((last - first) / step, MAX_LAMBDAS) + 1e-9)) + 1
             values = [round(first + k * step, 6) for k in range(count)]
         else:
             values = [float(v) for v in text.split(",")]
     except ValueError as error:
         raise ValueError(f"--lambdas {text!r}: expected first:last:step or a comma-separated list ({error})") from None
+    if len(values) > MAX_LAMBDAS:
+        raise ValueError(f"--lambdas {text!r}: more than {MAX_LAMBDAS} lambdas (each is a GA run of its own; "
+                         "Table B.8 has 19)")
     if not values or not all(0.0 < v < 1.0 for v in values):
         raise ValueError(f"--lambdas {text!r}: every lambda must lie in (0, 1)")
     if len(set(values)) != len(values):
