@@ -11,6 +11,7 @@ from pathlib import Path
 from seacosim.controllers.fourier_homing.coefficients import TABLE_B8
 from seacosim import interrupts
 from seacosim.outputs import PLOT_SUFFIXES, output_path
+from seacosim.parameters import checked
 from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, MAX_STEPS, MAX_SUBSTEPS
 from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions
 from seacosim.orchestration.homing.closed_loop import HomingSetup
@@ -34,8 +35,12 @@ def setup_from_args(args):
     n_steps = round(args.tf / args.dt)
     if n_steps < 1 or abs(n_steps * args.dt - args.tf) > 1e-9 * max(1.0, args.tf):
         raise ValueError(f"T_f (--tf {args.tf}) must be a positive multiple of dT (--dt {args.dt})")
-    conditions = PlantConditions(substeps=args.substeps, failed_thruster=FAILED[args.failed],
-                                 fault_time=args.fault_time, current_x=args.current_x, current_y=args.current_y)
+    conditions = checked(PlantConditions(substeps=args.substeps, failed_thruster=FAILED[args.failed],
+                                         fault_time=args.fault_time, current_x=args.current_x,
+                                         current_y=args.current_y), {"fault_time": "--fault-time"})
+    for option in ("current_x", "current_y", "R_f"):
+        if not math.isfinite(getattr(args, option)):
+            raise ValueError(f"--{option.replace('_', '-')} must be finite, got {getattr(args, option)}")
     return HomingSetup(dT=args.dt, n_steps=n_steps, conditions=conditions, R_f=args.R_f)
 
 
@@ -47,7 +52,9 @@ def cmd_simulate(args):
     setup = setup_from_args(args)
     if args.lam is not None and not 0.0 <= args.lam <= 1.0:
         raise ValueError(f"--lambda must lie in [0, 1], got {args.lam}")
-    plant = MedusaParams(a_min=args.a_min, a_max=args.a_max)
+    plant = checked(MedusaParams(a_min=args.a_min, a_max=args.a_max), {"a_min": "--a-min", "a_max": "--a-max"})
+    if plant.a_min > plant.a_max:
+        raise ValueError(f"--a-min {plant.a_min} exceeds --a-max {plant.a_max}")
     ic = parse_initial_condition(args.ic)
     coeffs = law_coefficients(args.law, args.lam)
     if args.engine == "batch":

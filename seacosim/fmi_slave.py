@@ -54,7 +54,7 @@ from typing import NamedTuple, Optional
 import numpy as np
 
 from seacosim import fmu_runtime
-from seacosim.parameters import metadata
+from seacosim.parameters import metadata, range_error
 
 INPUT, OUTPUT, PARAMETER = "input", "output", "parameter"
 
@@ -119,12 +119,7 @@ def _bad_value(port, value):
         return None if isinstance(value, str) else f"{port.name} = {value!r}, which is not a string"
     if isinstance(value, bool) or not isinstance(value, int if port.integer else (int, float)):
         return f"{port.name} = {value!r}, which is not {'an integer' if port.integer else 'a number'}"
-    if not math.isfinite(value):
-        return f"{port.name} = {value} is not a finite number"
-    if (port.min is not None and value < port.min) or (port.max is not None and value > port.max):
-        low, high = ("-inf" if port.min is None else port.min), ("inf" if port.max is None else port.max)
-        return f"{port.name} = {value} is outside [{low}, {high}]" + (f" {port.unit}" if port.unit else "")
-    return None
+    return range_error(port.name, value, port.min, port.max, port.unit)
 
 
 def _copy(value):

@@ -8,6 +8,7 @@ those parameters are derived from it (`fmi_slave.parameter_ports`).
 The tuples stay plain NamedTuples of numbers: numba, numpy and the FMUs see only the values.
 """
 
+import math
 from typing import Annotated, NamedTuple, Optional, get_type_hints
 
 
@@ -30,3 +31,25 @@ def metadata(params_type):
     hints = get_type_hints(params_type, include_extras=True)
     return {name: meta for name in params_type._fields
             for meta in getattr(hints[name], "__metadata__", ()) if isinstance(meta, Meta)}
+
+
+def range_error(name, value, low, high, unit=""):
+    """The sentence saying that `value` of `name` is not finite or lies outside [low, high]
+    (None: unbounded), or None where it is fine."""
+    if not math.isfinite(value):
+        return f"{name} = {value} is not a finite number"
+    if (low is not None and value < low) or (high is not None and value > high):
+        low, high = ("-inf" if low is None else low), ("inf" if high is None else high)
+        return f"{name} = {value} is outside [{low}, {high}]" + (f" {unit}" if unit else "")
+    return None
+
+
+def checked(params, options=None):
+    """`params` (an annotated NamedTuple) if every field lies in its declared range; ValueError
+    for the first that does not, prefixed with the command-line option `options` maps it to."""
+    for name, meta in metadata(type(params)).items():
+        reason = range_error(name, getattr(params, name), meta.min, meta.max, meta.unit)
+        if reason:
+            option = (options or {}).get(name)
+            raise ValueError(f"{option}: {reason}" if option else reason)
+    return params

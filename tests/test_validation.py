@@ -58,7 +58,11 @@ def test_unknown_lambda_and_law():
         (["--lambda", "0.42"], "lambda 0.42"),
         (["--lambda", "0.05", "--dt", "0"], "dT"),
         (["--lambda", "0.05", "--ic", "1,nan,0"], "initial state"),
-        (["--lambda", "0.05", "--a-min", "70"], "a_min"),
+        (["--lambda", "0.05", "--a-min", "70"], "--a-min 70.0 exceeds --a-max 60.0"),
+        (["--lambda", "0.05", "--a-max", "1e308"], "--a-max: a_max = 1e+308 is outside [-100.0, 100.0] %"),
+        (["--lambda", "0.05", "--a-min=-inf"], "--a-min: a_min = -inf is not a finite number"),
+        (["--lambda", "0.05", "--fault-time", "nan"], "--fault-time: fault_time = nan is not a finite number"),
+        (["--lambda", "0.05", "--current-x", "inf"], "--current-x must be finite"),
         (["--lambda", "0.05", "--ic", "1,2"], "initial condition"),
     ],
 )
@@ -91,3 +95,19 @@ def test_cli_json_output():
     assert result["J_ISE"] == pytest.approx(3.788e6, rel=1e-3)
     assert result["J_Tot"] == pytest.approx(0.95 * result["J_ISE"] + 0.05 * result["J_E"])
     assert result["R_f"] == 5.0 and 0 < result["t_first"] <= result["t_stay"] < 1600
+
+
+def test_a_coefficient_table_with_two_rows_for_one_lambda_is_refused(tmp_path, capsys):
+    """Which row would win is not the user's choice to guess: refused by load_table, so by
+    `sweep`, `run` and the FourierHoming FMU alike."""
+    from seacosim.controllers.fourier_homing.coefficients import TABLE_B8, load_table
+
+    lines = TABLE_B8.read_text().splitlines()
+    row = next(line for line in lines if line.startswith("0.05,"))
+    table = tmp_path / "twice.csv"
+    table.write_text("\n".join(lines + [row.replace("0.05,", "0.0500000001,", 1)]) + "\n")
+    with pytest.raises(ValueError, match="two rows for lambda 0.05"):
+        load_table(table)
+    assert main(["sweep", "--table", str(table), "--output", str(tmp_path / "sweep")]) == 2
+    assert "two rows for lambda 0.05" in capsys.readouterr().err
+    assert not (tmp_path / "sweep").exists()

@@ -23,7 +23,13 @@ def load_table(path=TABLE_B8):
             raise ValueError(f"coefficient table {path}: the row of lambda {row[0]:g} holds a value that is not finite")
         if not 0.0 <= row[0] <= 1.0:
             raise ValueError(f"coefficient table {path}: lambda {row[0]:g} is outside [0, 1]")
-    return {round(float(row[0]), 6): row[1:].copy() for row in rows}
+    table = {}
+    for row in rows:
+        key = round(float(row[0]), 6)  # the key theta_for_lambda looks up
+        if key in table:
+            raise ValueError(f"coefficient table {path}: two rows for lambda {key:g} (one row per lambda)")
+        table[key] = row[1:].copy()
+    return table
 
 
 def theta_for_lambda(lam, path=TABLE_B8):
