@@ -16,7 +16,7 @@ import math
 from seacosim.conventions import MAX_STEPS
 from seacosim.interrupts import check as check_interrupts, deferred
 from seacosim.orchestration.algorithms import GAUSS_SEIDEL, algorithm as make_algorithm
-from seacosim.orchestration.instance import Instance, call
+from seacosim.orchestration.instance import Instance, RunError, call
 from seacosim.orchestration.observers import FiniteValues, ResultCsv, RowSpool
 from seacosim.orchestration.system import SystemFileError
 
@@ -60,7 +60,7 @@ def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, outpu
                 outputs[name] = call(instances[name], t, instances[name].get_outputs)
 
             def write(name):
-                names, values = input_names[name], [outputs[c.source][c.output] for c in inputs_of[name]]
+                names, values = input_names[name], [c.convert(outputs[c.source][c.output]) for c in inputs_of[name]]
                 for manipulator in manipulators:
                     names, values = manipulator.values_for(name, t, names, values)
                 if names:
@@ -85,6 +85,22 @@ def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, outpu
         for observer in told:
             observer.close()
         for inst in instances.values():
+            inst.free()
+
+
+def check_initialisation(system):
+    """What a run does before its first step and nothing more, for `validate`: each component
+    instantiated and initialised with the system's parameters, then freed; RunError naming the
+    FMU that refuses them (a lambda without a row in the coefficient table, say: the FMU logs
+    the error when the value is set, and refuses the run's first step)."""
+    for component in system.components.values():
+        inst = Instance(component)
+        try:
+            _initialise(inst, component, system.start_time, system.stop_time)
+            errors = [line for line in inst.log if line.startswith("[Error]")]
+            if errors:
+                raise RunError(component.name, system.start_time, 3, errors)
+        finally:
             inst.free()
 
 

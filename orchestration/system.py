@@ -25,7 +25,7 @@ from fmpy import read_model_description
 from fmpy.ssp.ssd import read_ssd
 from lxml import etree
 
-from seacosim.orchestration import workdirs
+from seacosim.orchestration import units, workdirs
 from seacosim.fmu_folders import built_fmu
 
 SSD_NS = {
@@ -51,12 +51,35 @@ def value_type(variable):
 
 
 @dataclass
+class Declared:
+    """How a system file gives a parameter value: its SSV type, its unit and the units defined
+    where it is (SSD and SSV), and the file."""
+
+    type: str
+    unit: str
+    units: dict
+    where: str
+
+
+@dataclass
+class Connector:
+    """An SSD connector: its kind, its type (Real, ...: None if it names none) and unit."""
+
+    kind: str
+    type: str = None
+    unit: str = None
+
+
+@dataclass
 class Component:
     name: str
     fmu: Path
     parameters: dict = field(default_factory=dict)  # variable name -> value (str from XML, or number)
     model: object = None  # fmpy ModelDescription, once loaded
-    connectors: dict = field(default_factory=dict)  # the SSD's connector name -> (kind, type)
+    connectors: dict = field(default_factory=dict)  # the SSD's connector name -> Connector
+    declared: dict = field(default_factory=dict)  # parameter name -> Declared, for the system file's values
+    units: dict = field(default_factory=dict)  # variable name -> its units.Unit (or None), once loaded
+    warnings: list = field(default_factory=list)
 
 
 @dataclass
@@ -65,6 +88,7 @@ class Connection:
     output: str
     target: str
     input: str
+    convert: units.Conversion = units.IDENTITY  # from the output's unit to the input's
 
 
 @dataclass
@@ -79,6 +103,7 @@ class System:
     warnings: list = field(default_factory=list)
     workdir: str = None  # the private folder an archive was extracted to
     fmu_dir: Path = None  # where component sources not found beside the SSD were looked for
+    units: dict = field(default_factory=dict)  # the SSD's ssc:Units: name -> units.Unit
 
     def sources(self):
         """Every file a run of this system reads: the archive or the folder's SSD, SSV and SSM
@@ -145,28 +170,53 @@ def _load(path, folder, fmu_dir, check, workdir):
     except Exception as error:  # fmpy raises plain Exception for schema problems
         raise SystemFileError(f"{path}: {error}") from None
     archive.seek(0)
-    root = etree.parse(zipfile.ZipFile(archive).open("SystemStructure.ssd")).getroot()
+    opened = zipfile.ZipFile(archive)
+    root = etree.parse(opened.open("SystemStructure.ssd")).getroot()
     start, stop = _default_experiment(root)
+    ssd_units = units.units_in(root, f"{path}", SystemFileError)
     connectors = _connectors(root)
     components = {}
     for element in ssd.system.elements:
-        parameters = {}
+        if element.name in components:
+            raise SystemFileError(f"{path}: two components are named {element.name!r}")
+        component = Component(element.name, _source(base, element.source, fmu_dir),
+                              connectors=connectors.get(element.name, {}))
         for binding in element.parameterBindings:
+            where = binding.source or f"{path} (a ParameterBinding of {element.name})"
+            known = {**ssd_units, **_ssv_units(opened, binding.source, where)}
             prefix = binding.prefix or ""
             for parameter_set in binding.parameterValues:
+                given = set()
                 for parameter in parameter_set.parameters:
                     name = parameter.name[len(prefix):] if parameter.name.startswith(prefix) else parameter.name
-                    parameters[name] = parameter.value
-        components[element.name] = Component(element.name, _source(base, element.source, fmu_dir), parameters,
-                                             connectors=connectors.get(element.name, {}))
+                    if name in given:
+                        raise SystemFileError(f"component {element.name}: parameter {name} is given twice in {where}")
+                    given.add(name)
+                    if name in component.parameters:  # SSP: a later binding overrides an earlier one
+                        previous = component.declared[name].where
+                        component.warnings.append(f"component {element.name}: parameter {name} of {previous} is "
+                                                  f"overridden by {where}")
+                    component.parameters[name] = parameter.value
+                    component.declared[name] = Declared(parameter.type, parameter.unit, known, where)
+        components[element.name] = component
     connections = [
         Connection(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections
     ]
     system = System(ssd.name or path.stem, path, components, connections, start, stop, _step_size(root),
-                    workdir=workdir, fmu_dir=fmu_dir)
+                    workdir=workdir, fmu_dir=fmu_dir, units=ssd_units)
+    for component in components.values():
+        system.warnings.extend(component.warnings)
     if check:
         check_system(system)
     return system
+
+
+def _ssv_units(archive, source, where):
+    """{name: Unit} an SSV file of the archive defines ({} for none, or an SSV fmpy has read
+    already and found wanting)."""
+    if not source or source not in archive.namelist():
+        return {}
+    return units.units_in(etree.parse(archive.open(source)).getroot(), where, SystemFileError)
 
 
 def _source(base, source, fmu_dir):
@@ -194,13 +244,19 @@ def _as_archive(path):
 
 
 def _connectors(root):
-    """{component: {connector: (kind, type)}} from the SSD (fmpy reads no connector types)."""
+    """{component: {connector: Connector}} from the SSD (fmpy reads no connector types)."""
     result = {}
     for element in root.iterfind(".//ssd:Component", SSD_NS):
         found = result.setdefault(element.get("name"), {})
         for connector in element.iterfind("ssd:Connectors/ssd:Connector", SSD_NS):
-            types = [etree.QName(child).localname for child in connector if isinstance(child.tag, str)]
-            found[connector.get("name")] = (connector.get("kind"), types[0] if types else None)
+            name = connector.get("name")
+            if name in found:
+                raise SystemFileError(f"component {element.get('name')}: two SSD connectors are named {name!r}")
+            types = [child for child in connector if isinstance(child.tag, str)
+                     and etree.QName(child).localname in ("Real", "Integer", "Boolean", "String", "Enumeration",
+                                                          "Binary")]
+            found[name] = Connector(connector.get("kind"), etree.QName(types[0]).localname if types else None,
+                                    types[0].get("unit") if types else None)
     return result
 
 
@@ -255,22 +311,55 @@ def load_models(system):
         except Exception as error:
             raise SystemFileError(f"component {component.name}: cannot read {component.fmu.name}: {error}") from None
         variables = _variables(component)
+        defined = {**system.units, **units.of_model(component.model)}  # the FMU's own definitions first
+        component.units = {name: _unit_of(component, v, defined) for name, v in variables.items()}
         for name, value in component.parameters.items():
             variable = variables.get(name)
             if variable is None:
                 raise SystemFileError(f"component {component.name}: parameter binding names unknown variable {name!r}")
             if variable.causality not in ("parameter", "input") and variable.variability != "tunable":
                 raise SystemFileError(f"component {component.name}: {name} is a {variable.causality}, it cannot be set")
-            component.parameters[name] = checked_value(component.name, variable, value)
-        for name, (kind, kind_type) in component.connectors.items():
+            component.parameters[name] = _bound_value(component, variable, value)
+        for name, connector in component.connectors.items():
             variable = variables.get(name)
             where = f"component {component.name}: SSD connector {name!r}"
             if variable is None:
                 raise SystemFileError(f"{where}: {component.fmu.name} has no such variable")
-            if kind in ("input", "output", "parameter") and kind != variable.causality:
-                raise SystemFileError(f"{where} is declared {kind}, the FMU's variable is a {variable.causality}")
-            if kind_type is not None and kind_type != value_type(variable):
-                raise SystemFileError(f"{where} is declared {kind_type}, the FMU's variable is {variable.type}")
+            if connector.kind in ("input", "output", "parameter") and connector.kind != variable.causality:
+                raise SystemFileError(f"{where} is declared {connector.kind}, the FMU's variable is a "
+                                      f"{variable.causality}")
+            if connector.type is not None and connector.type != value_type(variable):
+                raise SystemFileError(f"{where} is declared {connector.type}, the FMU's variable is {variable.type}")
+            declared = units.lookup(connector.unit, defined, f"{where} (unit {connector.unit!r})", SystemFileError)
+            own = component.units[name]
+            if declared is not None and own is not None:  # the FMU's unit stands; the connector's must agree
+                units.conversion(declared, own, f"{where}: its unit and the FMU's", SystemFileError)
+            component.units[name] = own or declared
+
+
+def _unit_of(component, variable, defined):
+    """The Unit of an FMU variable (None for none); refused if the FMU names it without a
+    definition and the system defines none either."""
+    name = units.variable_unit(variable)
+    return units.lookup(name, defined, f"component {component.name}: variable {variable.name}", SystemFileError)
+
+
+def _bound_value(component, variable, value):
+    """A parameter value of the system file, of the variable's type (an ssv:String is no Real)
+    and converted from its declared unit to the variable's, then checked (`checked_value`)."""
+    declared = component.declared.get(variable.name)
+    if declared is not None:
+        where = f"component {component.name}: parameter {variable.name} ({declared.where})"
+        if declared.type not in (None, value_type(variable)):
+            raise SystemFileError(f"{where} is given as ssv:{declared.type}; the FMU's variable is "
+                                  f"{value_type(variable)}")
+        target = component.units.get(variable.name)
+        if declared.unit and declared.unit != getattr(target, "name", None):  # one name: one unit
+            if target is None:
+                raise SystemFileError(f"{where} is given in {declared.unit}; the FMU's variable has no unit")
+            source = units.lookup(declared.unit, declared.units, where, SystemFileError)
+            value = units.conversion(source, target, where, SystemFileError)(_finite(value, where))
+    return checked_value(component.name, variable, value)
 
 
 def check_connections(system):
@@ -285,6 +374,8 @@ def check_connections(system):
             raise SystemFileError(f"{where}: {c.target}.{c.input} is a {target.causality}, not an input")
         if value_type(source) != value_type(target):
             raise SystemFileError(f"{where}: type {source.type} does not match {target.type}")
+        c.convert = units.conversion(system.components[c.source].units.get(c.output),
+                                     system.components[c.target].units.get(c.input), where, SystemFileError)
     driven = {}
     for c in system.connections:
         other = driven.setdefault((c.target, c.input), c)

@@ -314,7 +314,8 @@ def cmd_validate(args):
     from fmpy.validation import validate_fmu
 
     from seacosim.orchestration.algorithms import resolution_order
-    from seacosim.orchestration.master import step_count
+    from seacosim.orchestration.instance import RunError
+    from seacosim.orchestration.master import check_initialisation, step_count
     from seacosim.orchestration.shipped import SYSTEMS, resolve_system
     from seacosim.orchestration.system import SystemFileError, open_system
     from seacosim.fmu_folders import fmi3_folder
@@ -337,10 +338,11 @@ def cmd_validate(args):
                     resolution_order(system)
                     if system.stop_time is not None and system.step_size is not None:  # as `run` would
                         step_count(system.name, system.start_time, system.stop_time, system.step_size)
+                    check_initialisation(system)  # the FMUs' own checks of the parameters, as `run` meets them
                 problems = []
                 for warning in system.warnings:
                     print(f"{target}: warning: {warning}")
-            except SystemFileError as error:
+            except (SystemFileError, RunError) as error:
                 problems = [str(error)]
         failures += bool(problems)
         print(f"{target}: " + ("OK" if not problems else "\n  ".join(["problems:", *problems])))

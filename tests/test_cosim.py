@@ -21,7 +21,7 @@ from seacosim.orchestration.algorithms import JACOBI, resolution_order
 from seacosim.orchestration.instance import RunError
 from seacosim.orchestration.master import run
 from seacosim.fmu_build import pack_system
-from seacosim.orchestration.system import SystemFileError, load_system, open_system
+from seacosim.orchestration.system import Connection, SystemFileError, load_system, open_system
 
 
 def system_copy(tmp_path, name, fmu_dir, edit=lambda text: text):
@@ -170,10 +170,11 @@ def test_type_mismatch_is_refused(tmp_path, fmu_dir):
 
 
 def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, fmu_dir):
-    loop = '<ssd:Connection startElement="Power" startConnector="P" endElement="Controller" endConnector="x"/>'
-    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, lambda t: t.replace(
-        '<ssd:Connection startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"/>', loop))
-    system = load_system(folder)
+    # Power.P (W) into Controller.x (m): a system file with it is refused for its units, so the loop
+    # is made on the loaded system
+    system = load_system(system_copy(tmp_path, "medusa_fourier", fmu_dir))
+    system.connections = [Connection("Power", "P", "Controller", "x") if (c.target, c.input) == ("Controller", "x")
+                          else c for c in system.connections]
     with pytest.raises(SystemFileError, match="algebraic loop under Gauss-Seidel: .*Controller.*Power"):
         resolution_order(system)
     columns, rows = run(system, algorithm=JACOBI, stop_time=1.0)  # Jacobi has no loop to resolve

@@ -54,11 +54,12 @@ def test_broken_system_is_refused_naming_the_item(tmp_path, fmu_dir, edit, messa
 def test_integer_parameters_are_not_truncated_or_wrapped(tmp_path, fmu_dir, value, message):
     folder = system_copy(tmp_path, "medusa_fourier", fmu_dir)
     ssv = folder / "fourier.ssv"
-    # a Real value for the Integer parameter (an SSV's Integer element is schema-checked by fmpy)
+    # a Real value for the Integer parameter (an SSV's Integer element is schema-checked by fmpy):
+    # refused for its type, whatever the value
     ssv.write_text(ssv.read_text().replace('name="failed_thruster"><ssv:Integer value="1"/>',
                                            f'name="failed_thruster"><ssv:Real value="{value}"/>'))
-    with pytest.raises(SystemFileError, match=r"component Controller: parameter failed_thruster = .*"
-                                              + message.replace("[", r"\[")):
+    with pytest.raises(SystemFileError, match=r"component Controller: parameter failed_thruster \(fourier.ssv\) is "
+                                              r"given as ssv:Real; the FMU's variable is Integer"):
         load_system(folder)
     system = load_system(system_copy(tmp_path / "b", "medusa_fourier", fmu_dir))
     with pytest.raises(SystemFileError, match=message.replace("[", r"\[")):
@@ -361,3 +362,19 @@ def test_an_output_onto_a_file_the_run_reads_is_refused_and_the_file_kept(fmu_di
                  "--scenario", str(scenario)]) == 2
     assert f"--output {path}: the run reads that file; it would be overwritten" in capsys.readouterr().err
     assert path.read_bytes() == before
+
+
+def test_validate_refuses_what_the_fmus_refuse_at_initialisation_as_run_does(tmp_path, fmu_dir, capsys):
+    """lambda 0.051 is in [0, 1] but has no row in Table B.8: the FourierHoming FMU refuses it
+    when initialised; validate initialises every component as run does, so both refuse it."""
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir)
+    ssv = folder / "fourier.ssv"
+    ssv.write_text(ssv.read_text().replace('<ssv:Real value="0.05"/>', '<ssv:Real value="0.051"/>'))
+    assert main(["validate", str(folder), "--fmus", str(fmu_dir)]) == 1
+    validated = capsys.readouterr().out
+    assert main(["run", str(folder), "--fmus", str(fmu_dir), "--stop-time", "1"]) == 2
+    ran = capsys.readouterr().err
+    assert "FMU Controller failed at t = 0 s" in validated and "lambda 0.051" in validated
+    assert "FMU Controller failed at t = 0 s" in ran and "lambda 0.051" in ran
+    assert main(["validate", str(system_copy(tmp_path / "good", "medusa_fourier", fmu_dir)), "--fmus",
+                 str(fmu_dir)]) == 0
