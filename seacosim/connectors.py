@@ -58,6 +58,11 @@ THRUSTER_COMMANDS = (
     Signal("a_port", "%", "portside thruster command, percent of n_max"),
     Signal("a_starboard", "%", "starboard thruster command, percent of n_max"),
 )
+# what the plant's thrusters act on, to a power model: a failed thruster's is 0
+APPLIED_COMMANDS = (
+    Signal("a_port_applied", "%", "portside command the thruster acts on: saturated to [a_min, a_max], 0 once failed"),
+    Signal("a_starboard_applied", "%", "starboard command the thruster acts on: saturated, 0 once failed"),
+)
 # Tortuga: the velocity controller's demand to the allocation, the allocation's realised force
 # to the plant, the steering's angles to the allocation
 DEMANDED_FORCE = (

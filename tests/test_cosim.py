@@ -175,7 +175,7 @@ def test_algebraic_loop_is_refused_under_gauss_seidel(tmp_path, fmu_dir):
     system = load_system(system_copy(tmp_path, "medusa_fourier", fmu_dir))
     system.connections = [Connection("Power", "P", "Controller", "x") if (c.target, c.input) == ("Controller", "x")
                           else c for c in system.connections]
-    with pytest.raises(SystemFileError, match="algebraic loop under Gauss-Seidel: .*Controller.*Power"):
+    with pytest.raises(SystemFileError, match="algebraic loop under Gauss-Seidel: Plant -> Power -> Controller -> Plant"):
         resolution_order(system)
     columns, rows = run(system, algorithm=JACOBI, stop_time=1.0)  # Jacobi has no loop to resolve
     assert len(rows) == 11

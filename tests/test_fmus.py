@@ -48,7 +48,10 @@ def test_outputs_declare_direct_feedthrough(fmus):
     deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in power.outputs}
     assert deps == {"P": ["a", "r", "u"], "E": [], "I": ["a", "r", "u"], "n": ["a"]}
     plant = read_model_description(str(fmus["MedusaPlant"]))
-    assert all(u.dependencies == [] for u in plant.outputs)
+    deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in plant.outputs}
+    # the state has none; the commands the thrusters act on are the inputs, saturated or zeroed
+    assert deps == {**{name: [] for name in ("x", "y", "psi", "u", "v", "r")},
+                    "a_port_applied": ["a_port", "a_starboard"], "a_starboard_applied": ["a_port", "a_starboard"]}
 
 
 def test_plant_alone_in_fmpy_simulate_with_command_csv(tmp_path, fmus, monkeypatch):

@@ -40,6 +40,27 @@ def test_thruster_failing_at_300_s_equals_the_plants_fault_time(tmp_path, fmu_di
     assert abs(np.array(healthy.rows)[-1, u]) > 0.05 and abs(b[-1, u]) < 0.01  # without thrust it stops
 
 
+def test_a_thruster_failing_midway_draws_no_power_from_then_on(tmp_path, fmu_dir):
+    """The shipped systems feed the power model the command the plant's thruster acts on
+    (Plant.a_port_applied), so once the working port thruster fails only the hotel power P_p is
+    drawn (the L-model's loss at a = 0 and u = 0.5 m/s is 0.45 mW), while the law goes on
+    commanding it."""
+    from seacosim.fmus.thruster_power.model import PowerParams
+
+    scenario = scenario_file(tmp_path, "version: 1\nevents:\n  - {time: 50, set: Plant.failed_thruster, value: 2}\n")
+    run = run_system("medusa_fourier", stop_time=100.0, fmu_dir=fmu_dir, scenario=scenario)
+    rows, column = np.array(run.rows), run.columns.index
+    before, after = rows[:, 0] < 50.0, rows[:, 0] >= 50.0
+    P, command = rows[:, column("Power.P")], rows[:, column("Controller.a_port")]
+    assert np.all(np.abs(command[after]) > 1.0)  # still commanded
+    assert np.all(rows[after, column("Plant.a_port_applied")] == 0.0)
+    assert np.all(np.abs(P[after] - PowerParams().P_p) < 1e-3)
+    assert P[0] > PowerParams().P_p + 20.0 and P[before].mean() > PowerParams().P_p + 5.0  # it drew power while it worked
+    baseline = run_system("medusa_fourier", stop_time=100.0, fmu_dir=fmu_dir)
+    E = run.columns.index("Power.E")
+    assert rows[-1, E] < np.array(baseline.rows)[-1, E] - 100.0
+
+
 def test_bias_override_and_release_reach_the_controller(tmp_path, fmu_dir):
     scenario = scenario_file(tmp_path, """version: 1
 events:

@@ -1,10 +1,13 @@
 """MedusaPlant FMU: the MEDUSA 3-DOF surface model of model.py behind FMI co-simulation ports (FMI 2.0 and 3.0)."""
 
 from seacosim.conventions import FAILED_STARBOARD, saturate
-from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
-from seacosim.connectors import (CURRENT, MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK, POSITION, THRUSTER_COMMANDS, VELOCITY,
-                                 inputs, outputs)
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, applied_commands, step
+from seacosim.connectors import (APPLIED_COMMANDS, CURRENT, MEDUSA_HOMING, MEDUSA_STATE_FEEDBACK, POSITION,
+                                 THRUSTER_COMMANDS, VELOCITY, inputs, names, outputs)
 from seacosim.fmi_slave import CheckedSlave, PARAMETER, Port, parameter_ports
+
+
+APPLIED = names(APPLIED_COMMANDS)
 
 
 class MedusaPlant(CheckedSlave):
@@ -13,6 +16,7 @@ class MedusaPlant(CheckedSlave):
     ports = (
         *inputs(THRUSTER_COMMANDS + CURRENT),
         *outputs(POSITION + VELOCITY),
+        *outputs(APPLIED_COMMANDS, depends_on=names(THRUSTER_COMMANDS)),
         Port("x0", PARAMETER, "m", "initial x", 70.26),
         Port("y0", PARAMETER, "m", "initial y", 70.26),
         Port("psi0", PARAMETER, "rad", "initial heading", 5.14),
@@ -29,6 +33,14 @@ class MedusaPlant(CheckedSlave):
         self.u, self.v, self.r = self.u0, self.v0, self.r0
         if self.a_min > self.a_max:
             self._refuse("a_min", f"a_min = {self.a_min} exceeds a_max = {self.a_max}")
+
+    def output(self, name, plan=None):
+        if name not in APPLIED:
+            return super().output(name, plan)
+        conditions = self.values_of(PlantConditions)
+        applied = applied_commands(self.a_port, self.a_starboard, conditions.failed_thruster, conditions.fault_time,
+                                   self.time, self.values_of(MedusaParams))
+        return float(applied[APPLIED.index(name)])
 
     def advance(self, t, h):
         params = self.values_of(MedusaParams)
