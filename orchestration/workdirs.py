@@ -11,6 +11,7 @@ import re
 import shutil
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path, PurePosixPath
 
 MAX_ARCHIVE_BYTES = 4 << 30  # extracted size of one archive, all members together
@@ -39,6 +40,11 @@ def remove_stale():
     return removed
 
 
+# what zipfile raises for a damaged archive: a bad CRC or header, a broken deflate stream, a
+# member cut short, an unknown compression method, an encrypted member
+UNREADABLE = (zipfile.BadZipFile, OSError, zlib.error, EOFError, NotImplementedError, RuntimeError, ValueError)
+
+
 def private_dir(kind):
     return tempfile.mkdtemp(prefix=f"seacosim_{kind}_{os.getpid()}_")
 
@@ -49,7 +55,7 @@ def check_archive(archive, error, what="zip archive"):
     try:
         with zipfile.ZipFile(archive) as opened:
             members = opened.infolist()
-    except (zipfile.BadZipFile, OSError) as failure:
+    except UNREADABLE as failure:
         raise error(f"{archive}: not an {what} ({failure})") from None
     if len(members) > MAX_ARCHIVE_MEMBERS:
         raise error(f"{archive}: {len(members)} members, more than {MAX_ARCHIVE_MEMBERS}")
@@ -70,7 +76,7 @@ def extract(archive, kind, error, what="zip archive"):
     try:
         with zipfile.ZipFile(archive) as opened:
             opened.extractall(folder)
-    except (zipfile.BadZipFile, OSError) as failure:
+    except UNREADABLE as failure:
         shutil.rmtree(folder, ignore_errors=True)
         raise error(f"{archive}: cannot be extracted ({failure})") from None
     return folder

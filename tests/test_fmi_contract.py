@@ -320,7 +320,7 @@ def test_calls_out_of_fmi_order_are_refused_and_the_instance_recovers(fmus):
     inst.fmu.terminate()
     refused(inst, lambda: inst.fmu.doStep(0.1, 0.1), "doStep at t = 0.1 refused", "terminated")
     refused(inst, lambda: inst.fmu.setReal([a_port], [10.0]), "a_port cannot be set after fmi2Terminate")
-    assert len(real_outputs(inst)) == 6  # outputs can still be read
+    assert len(real_outputs(inst)) == 8  # outputs can still be read (pose, velocities, applied commands)
     inst.fmu.reset()  # and a reset instance starts over
     inst.fmu.setupExperiment(startTime=0.0)
     inst.fmu.enterInitializationMode()

@@ -19,7 +19,6 @@ import os
 import tempfile
 import time
 import zipfile
-import zlib
 from pathlib import Path
 from typing import NamedTuple
 
@@ -28,6 +27,7 @@ from threadpoolctl import threadpool_limits
 
 from seacosim.controllers.fourier_homing.model import N_COEFFICIENTS
 from seacosim.input_files import MiB, read_bounded
+from seacosim.orchestration.workdirs import UNREADABLE
 from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.closed_loop import HomingSetup
 from seacosim.orchestration.homing.metrics import total_cost
@@ -221,7 +221,7 @@ def _read(path):
         if not oversized:
             with np.load(io.BytesIO(data), allow_pickle=False) as npz:  # nor is an object array inside the zip
                 arrays = {name: npz[name] for name in npz.files}
-    except (OSError, ValueError, EOFError, RuntimeError, zipfile.BadZipFile, zlib.error) as error:
+    except UNREADABLE as error:
         raise _not_a_checkpoint(path, f"unreadable: {type(error).__name__}: {error}") from None
     if oversized:
         raise _not_a_checkpoint(path, oversized)
