@@ -72,5 +72,8 @@ class Fmi3Driver:
     def terminate(self):
         self.fmu.terminate()
 
+    def reset(self):
+        self.fmu.reset()
+
     def freeInstance(self):
         self.fmu.freeInstance()
