@@ -4,17 +4,19 @@ frames (numpy turns an interrupt inside its own import into an ImportError)."""
 
 import sys
 
-from seacosim.interrupts import behind
+from seacosim.interrupts import Terminated, behind, handled
 
 
 def main(argv=None):
     try:
-        from seacosim.cli import main as command
+        with handled():  # a signal is recorded, however an import it interrupts reports it
+            from seacosim.cli import main as command
     except (KeyboardInterrupt, ImportError) as error:
-        if behind(error) is None:
+        interrupt = behind(error)
+        if interrupt is None:
             raise
         print("seacosim: interrupted while starting", file=sys.stderr)
-        return 130
+        return 143 if isinstance(interrupt, Terminated) else 130
     return command(argv)
 
 

@@ -16,11 +16,12 @@ class Terminated(KeyboardInterrupt):
     wrote is kept."""
 
 
-_state = {"depth": 0, "pending": None}
+_state = {"depth": 0, "pending": None, "received": None}
 
 
 def _handler(signum, frame):
     interrupt = Terminated if signum in (signal.SIGTERM, signal.SIGHUP) else KeyboardInterrupt
+    _state["received"] = interrupt
     if _state["depth"]:
         _state["pending"] = interrupt
         return
@@ -61,9 +62,12 @@ def handled():
 
 def behind(error):
     """The KeyboardInterrupt (or Terminated) an exception stands for, through its causes and
-    contexts (numba wraps one in a SystemError, numpy's import in an ImportError); else None."""
+    contexts (numba wraps one in a SystemError, numpy's import in an ImportError), or the one a
+    signal raised through `handled()` where a library lost it (numpy's C import turns it into an
+    ImportError that names another module); else None."""
+    received = _state["received"]
     while error is not None:
         if isinstance(error, KeyboardInterrupt):
             return error
         error = error.__cause__ or error.__context__
-    return None
+    return received() if received is not None else None

@@ -378,3 +378,26 @@ def test_validate_refuses_what_the_fmus_refuse_at_initialisation_as_run_does(tmp
     assert "FMU Controller failed at t = 0 s" in ran and "lambda 0.051" in ran
     assert main(["validate", str(system_copy(tmp_path / "good", "medusa_fourier", fmu_dir)), "--fmus",
                  str(fmu_dir)]) == 0
+
+
+INTERRUPTED_IMPORT = '''
+import os, signal, sys
+
+class Interrupt:  # Ctrl-C while numpy's C code imports datetime, which numpy reports as an ImportError
+    def find_spec(self, name, path, target=None):
+        if name == "datetime":
+            os.kill(os.getpid(), signal.SIGINT)
+        return None
+
+sys.meta_path.insert(0, Interrupt())
+from seacosim.entry import main
+sys.exit(main(["run", "medusa_fourier"]))
+'''
+
+
+def test_ctrl_c_lost_inside_an_import_is_still_one_line_and_exit_130():
+    """numpy turns a KeyboardInterrupt inside its C import of datetime into an ImportError that
+    names neither: the entry point's handler records the signal, so the command still says it
+    was interrupted (before: the ImportError's traceback, exit 1)."""
+    done = subprocess.run([sys.executable, "-c", INTERRUPTED_IMPORT], capture_output=True, text=True, timeout=120)
+    assert (done.returncode, done.stderr) == (130, "seacosim: interrupted while starting\n")
