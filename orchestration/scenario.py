@@ -41,8 +41,9 @@ ACTIONS = ("set", "override", "bias", "noise", "release")
 LINK_FAULTS = ("drop", "delay", "jitter", "duplicate", "reorder")
 LINK_KEYS = LINK_FAULTS + ("outage", "hold", "deadline", "failsafe")
 _EPS = 1e-9
-# a scenario is typed or generated, not recorded: 16 MiB holds some 300 000 events
-MAX_BYTES = 16 * MiB
+# a scenario is typed or generated, not recorded: 8 MiB holds some 150 000 events, which YAML's
+# nodes hold in some 650 MB while they are read (100 000: 440 MB)
+MAX_BYTES = 8 * MiB
 
 
 @dataclass

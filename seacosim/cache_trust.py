@@ -22,6 +22,8 @@ def untrusted(path):
     info = os.lstat(path)
     if stat.S_ISLNK(info.st_mode):
         return "is a symbolic link"
+    if not (stat.S_ISREG(info.st_mode) or stat.S_ISDIR(info.st_mode)):  # a FIFO would block numba's read
+        return "is neither a file nor a folder"
     if info.st_uid != os.getuid():
         return f"belongs to user {info.st_uid}, not to this user ({os.getuid()})"
     writers = [who for who, bit in (("its group", stat.S_IWGRP), ("others", stat.S_IWOTH)) if info.st_mode & bit]
@@ -50,7 +52,10 @@ def tolerate_damaged_entries():
     load_index, load = cache_file._load_index, cache_file.load
 
     def dropped(path):
-        Path(path).unlink(missing_ok=True)
+        if Path(path).is_dir():  # a folder where numba keeps a file
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            Path(path).unlink(missing_ok=True)
         print(f"seacosim: dropped a damaged compiled-code cache entry, compiling afresh: {path}", file=sys.stderr)
 
     def tolerant_index(self):

@@ -75,6 +75,17 @@ def test_numba_uses_only_a_trusted_cache_and_reads_a_damaged_entry_as_a_miss(tmp
     assert again.returncode == 0 and again.stdout.split()[0] == "42", again.stderr
     assert "dropped a damaged compiled-code cache entry" in again.stderr
     assert subprocess.run(run, env=env, capture_output=True, text=True).stderr == ""  # rewritten whole
+    index.unlink()
+    index.mkdir(mode=0o700)  # a folder where the index file was
+    folder = subprocess.run(run, env=env, capture_output=True, text=True)
+    assert folder.returncode == 0 and folder.stdout.split()[0] == "42", folder.stderr
+    assert "dropped a damaged compiled-code cache entry" in folder.stderr and index.is_file()
+    index.unlink()
+    os.mkfifo(index)  # would block numba's read for ever
+    fifo = subprocess.run(run, env=env, capture_output=True, text=True, timeout=120)
+    assert fifo.returncode == 0 and fifo.stdout.split()[1] != str(cache), fifo.stderr
+    assert f"{index} is neither a file nor a folder" in fifo.stderr
+    index.unlink()
     cache.chmod(0o777)
     shared = subprocess.run(run, env=env, capture_output=True, text=True, check=True)
     assert shared.stdout.split()[1] != str(cache) and "is writable by its group and others" in shared.stderr

@@ -153,7 +153,7 @@ def test_a_scenario_that_is_no_bounded_regular_file_is_refused_at_once(tmp_path,
     assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), "--scenario", str(path)]) == 2
     error = capsys.readouterr().err
     expected = {"FIFO": "not a regular file (a FIFO)", "/dev/zero": "not a regular file (a character device)",
-                "folder": "not a regular file (a folder)", "too large": "16777217 bytes, more than the 16 MiB a scenario may have"}
+                "folder": "not a regular file (a folder)", "too large": "8388609 bytes, more than the 8 MiB a scenario may have"}
     assert f"scenario {path}: {expected[kind]}" in error, error
 
 

@@ -111,3 +111,14 @@ def test_a_coefficient_table_with_two_rows_for_one_lambda_is_refused(tmp_path, c
     assert main(["sweep", "--table", str(table), "--output", str(tmp_path / "sweep")]) == 2
     assert "two rows for lambda 0.05" in capsys.readouterr().err
     assert not (tmp_path / "sweep").exists()
+
+
+def test_a_coefficient_table_larger_than_a_table_is_refused_unread(tmp_path):
+    """A sparse 3 GB file took 24 GB of memory to parse: its size is checked first."""
+    from seacosim.controllers.fourier_homing.coefficients import MAX_BYTES, load_table
+
+    table = tmp_path / "huge.csv"
+    with open(table, "wb") as f:
+        f.truncate(3 << 30)
+    with pytest.raises(ValueError, match=f"3221225472 bytes, more than the {MAX_BYTES}"):
+        load_table(table)

@@ -8,6 +8,7 @@ from seacosim.controllers.fourier_homing.model import N_COEFFICIENTS
 
 TABLE_B8 = Path(__file__).with_name("table_b8.csv")
 COLUMNS = ("lambda", "b0", "b1", "c1", "b2", "c2", "b3", "c3", "b4", "c4", "b5", "c5")
+MAX_BYTES = 1 << 20  # a row is some 200 bytes: 5000 lambdas (a 3 GB file took 24 GB to parse)
 
 
 def load_table(path=TABLE_B8):
@@ -15,6 +16,9 @@ def load_table(path=TABLE_B8):
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"coefficient table not found: {path}")
+    if path.stat().st_size > MAX_BYTES:
+        raise ValueError(f"coefficient table {path}: {path.stat().st_size} bytes, more than the {MAX_BYTES} a "
+                         "table may have (one row of some 200 bytes per lambda)")
     rows = np.loadtxt(path, delimiter=",", comments="#", skiprows=_header_line(path) + 1, ndmin=2)
     if rows.shape[1] != N_COEFFICIENTS + 1:
         raise ValueError(f"coefficient table {path} must have {N_COEFFICIENTS + 1} columns {COLUMNS}")
