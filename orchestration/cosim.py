@@ -9,6 +9,7 @@ from pathlib import Path
 from seacosim.orchestration.algorithms import GAUSS_SEIDEL
 from seacosim.orchestration.master import run
 from seacosim.orchestration.scenario import ScenarioRun, check_scenario, load_scenario
+from seacosim.outputs import refuse_onto
 from seacosim.orchestration.shipped import resolve_system
 from seacosim.orchestration.system import SystemFileError, apply_overrides, open_system
 
@@ -24,12 +25,13 @@ class RunResult:
 
 
 def run_system(system_path, *, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, output=None, step_size=None,
-               fmu_dir=DEFAULT_FMUS, scenario=None):
+               fmu_dir=DEFAULT_FMUS, scenario=None, plot=None):
     """Check and run a system, with the component events of a scenario file; returns a RunResult.
     An archive's extraction folder is removed before this returns, whether the run succeeded or
-    not. With `output`, the events applied also go to <output>.events.csv."""
+    not. With `output`, the events applied also go to <output>.events.csv. `plot`: the figure a
+    caller will draw, refused here with the outputs if it would overwrite an input."""
     with open_system(resolve_system(system_path), fmu_dir) as system:
-        refuse_overwriting(system, written(output), scenario)
+        refuse_overwriting(system, written(output, plot=plot), scenario)
         apply_overrides(system, sets)
         loaded = checked_scenario(scenario, system, stop_time)
         columns, rows, events = logged_run(system, algorithm=algorithm, scenario=loaded, output=output,
@@ -38,12 +40,10 @@ def run_system(system_path, *, sets=(), algorithm=GAUSS_SEIDEL, stop_time=None, 
 
 
 def refuse_overwriting(system, outputs, scenario=None):
-    """SystemFileError naming the option for an output (option -> path, None for none) that
-    resolves to a file the run reads: the system's files, its FMUs, the scenario."""
-    read = system.sources() | ({Path(scenario).resolve()} if scenario else set())
-    for option, path in outputs.items():
-        if path is not None and Path(path).resolve() in read:
-            raise SystemFileError(f"{option} {path}: the run reads that file; it would be overwritten")
+    """SystemFileError naming the option for an output (option -> path, None for none) that is a
+    file the run reads (the system's files, its FMUs, the scenario; a link to one too), or that
+    two options name (`outputs.refuse_onto`)."""
+    refuse_onto(outputs, system.sources() | ({Path(scenario)} if scenario else set()), SystemFileError)
 
 
 def checked_scenario(path, system, stop_time, remote=()):
@@ -60,13 +60,14 @@ def checked_scenario(path, system, stop_time, remote=()):
     return loaded
 
 
-def written(output, *side_files):
-    """{option: path} of the files a run with `output` writes: the result, its .events.csv and
-    the `side_files` suffixes (hil's .misses.csv)."""
-    if output is None:
-        return {}
-    return {"--output": Path(output), **{f"--output (its {suffix})": Path(output).with_suffix(suffix)
-                                         for suffix in (".events.csv", *side_files)}}
+def written(output, *side_files, plot=None):
+    """{option: path} of the files a run with `output` and `plot` writes: the result, its
+    .events.csv and the `side_files` suffixes (hil's .misses.csv), the figure."""
+    files = {"--plot": plot}
+    if output is not None:
+        files.update({"--output": Path(output), **{f"--output (its {suffix})": Path(output).with_suffix(suffix)
+                                                   for suffix in (".events.csv", *side_files)}})
+    return files
 
 
 def logged_run(system, *, algorithm, scenario, output=None, **options):

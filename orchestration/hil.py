@@ -72,7 +72,7 @@ def write_misses(path, links):
 
 def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, stop_time=None, step_size=None,
             sets=(), fmu_dir=DEFAULT_FMUS, descriptions=(), mode=None, hard_real_time=False, catch_up="burst",
-            deadline=None, max_lost=None, max_failsafe_steps=None, evaluate=None):
+            deadline=None, max_lost=None, max_failsafe_steps=None, evaluate=None, plot=None):
     """Run a system paced at `factor` times real time; returns (columns, rows, report). Each
     remote component is a DCP slave, described by its COMPONENT=FILE.dcpx of `descriptions` or
     else by the description `seacosim serve` gives its FMU, run in `op_mode(factor, mode,
@@ -83,7 +83,7 @@ def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, 
     more than `max_lost` requests, or spends more than `max_failsafe_steps` steps in fail-safe,
     ends the run (RunError naming it). With `output`, every miss of every link also goes to
     <output>.misses.csv (wall-clock time, step, sequence number, cause), however the run ends.
-    `evaluate(cosim.RunResult)`: what to say of the run (the CLI's metrics and plot), in
+    `evaluate(cosim.RunResult)`: what to say of the run (the CLI's metrics and `plot`), in
     report["metrics"]."""
     if deadline is not None and not deadline > 0:  # NaN too
         raise ValueError(f"--deadline must be > 0 s, got {deadline}")
@@ -94,7 +94,7 @@ def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, 
     files = assignments_of("--dcpx", descriptions, "FILE.dcpx")
     mode = op_mode(factor, mode, hard_real_time)
     with open_system(resolve_system(system_path), fmu_dir) as system:
-        refuse_overwriting(system, written(output, ".misses.csv"), scenario)
+        refuse_overwriting(system, written(output, ".misses.csv", plot=plot), scenario)
         for name in [*remotes, *files]:
             if name not in system.components:
                 raise SystemFileError(f"--remote/--dcpx {name}: system {system.name} has no component {name!r}")

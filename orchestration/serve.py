@@ -13,19 +13,20 @@ from seacosim.orchestration import dcpx, workdirs
 from seacosim.orchestration.dcp_slave import Slave
 from seacosim.orchestration.shipped import resolve_system
 from seacosim.orchestration.system import Component, SystemFileError, open_system
+from seacosim.outputs import refuse_onto
 
 SCHEME = "dcp+udp://"
 
 
 @contextmanager
 def served_component(target, fmu_dir=None):
-    """(Component, start time or None) named by FMU.fmu or SYSTEM.COMPONENT (a shipped name,
-    folder or .ssp)."""
+    """(Component, start time or None, the files it is read from) named by FMU.fmu or
+    SYSTEM.COMPONENT (a shipped name, folder or .ssp)."""
     if target.endswith(".fmu"):
         if not Path(target).is_file():
             raise SystemFileError(f"FMU file not found: {target}")
         workdirs.check_archive(target, SystemFileError, "FMU")  # refused now, not at the first run
-        yield Component(Path(target).stem, Path(target), {}, read_model_description(target)), None
+        yield Component(Path(target).stem, Path(target), {}, read_model_description(target)), None, {Path(target)}
         return
     system_name, dot, name = target.rpartition(".")
     if not dot:
@@ -34,7 +35,7 @@ def served_component(target, fmu_dir=None):
         if name not in system.components:
             raise SystemFileError(f"system {system.name} has no component {name!r}; it has "
                                   f"{', '.join(system.components)}")
-        yield system.components[name], system.start_time
+        yield system.components[name], system.start_time, system.sources()
 
 
 def parse_address(text, what="address"):
@@ -51,7 +52,7 @@ def serve(target, listen, fmu_dir=None, master=None):
     """Serve until interrupted; prints the address it listens on (port 0: a free one). `master`:
     the only host whose STC_register starts a session (default: any)."""
     address = parse_address(listen, "--listen")
-    with served_component(target, fmu_dir) as (component, start_time):
+    with served_component(target, fmu_dir) as (component, start_time, _):
         slave = Slave(component, address, start_time=start_time, master_host=master)
         print(f"serving {component.name} ({component.fmu.name}) as a DCP slave on {slave.address}", flush=True)
         try:
@@ -74,5 +75,6 @@ def serve(target, listen, fmu_dir=None, master=None):
 def describe(target, listen, fmu_dir, path):
     """Write the slave description `serve` would give `target` on `listen` (its port as given)."""
     host, port = parse_address(listen, "--listen")
-    with served_component(target, fmu_dir) as (component, _):
+    with served_component(target, fmu_dir) as (component, _, sources):
+        refuse_onto({"--describe": path}, sources, SystemFileError)
         Path(path).write_text(dcpx.describe(component.model, component.name, host, port), encoding="utf-8")

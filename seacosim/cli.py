@@ -354,7 +354,7 @@ def cmd_run(args):
 
     _check_evaluation(args)
     run = run_system(args.system, sets=args.set, algorithm=args.algorithm, stop_time=args.stop_time, output=args.output,
-                     step_size=args.step_size, fmu_dir=args.fmus, scenario=args.scenario)
+                     step_size=args.step_size, fmu_dir=args.fmus, scenario=args.scenario, plot=args.plot)
     result = _evaluation(args)(run)
     if args.json:
         print_json(result)
@@ -397,7 +397,7 @@ def cmd_hil(args):
                            fmu_dir=args.fmus, descriptions=args.dcpx, mode=args.op_mode,
                            hard_real_time=args.hard_real_time, catch_up=args.catch_up, deadline=args.deadline,
                            max_lost=args.max_lost, max_failsafe_steps=args.max_failsafe_steps,
-                           evaluate=_evaluation(args))
+                           evaluate=_evaluation(args), plot=args.plot)
     if args.json:
         print_json(report)
         return 0

@@ -26,3 +26,30 @@ def output_path(path, option, suffixes=None):
 
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def _identity(path):
+    """(device, inode) of the file at `path` (links followed), or None where there is none."""
+    try:
+        info = os.stat(path)
+    except OSError:
+        return None
+    return info.st_dev, info.st_ino
+
+
+def refuse_onto(outputs, read, error=ValueError):
+    """`error` naming the option of an output (`outputs`: option -> path, None for none) that
+    is a file the command reads (`read`: paths): the same path, a symbolic or a hard link to it;
+    or that another option writes too."""
+    read_files = {_identity(path) for path in read} - {None}
+    taken = {}
+    for option, path in outputs.items():
+        if path is None:
+            continue
+        identity = _identity(path)
+        if identity in read_files:
+            raise error(f"{option} {path}: the command reads that file; it would be overwritten")
+        key = identity or Path(path).resolve()
+        if key in taken:
+            raise error(f"{option} {path}: {taken[key]} writes that file too")
+        taken[key] = option

@@ -55,7 +55,7 @@ class Master:
 
 @pytest.fixture
 def slave(fmu_dir):
-    with served_component("medusa_fourier.Controller", fmu_dir) as (component, start):
+    with served_component("medusa_fourier.Controller", fmu_dir) as (component, start, _):
         served = Slave(component, ("127.0.0.1", 0), start_time=start)
         yield served
         served.close()
@@ -109,7 +109,7 @@ def test_nrt_from_alive_to_running_and_back_gives_the_fmus_outputs(slave, fmu_di
         assert states(answers) == [S.SENDING_D, S.RUNNING]
         got += outputs(answers)
     # the same FMU in process, from the same inputs
-    with served_component("medusa_fourier.Controller", fmu_dir) as (component, start):
+    with served_component("medusa_fourier.Controller", fmu_dir) as (component, start, _):
         fmu = Instance(component)
         try:
             fmu.fmu.setupExperiment(startTime=start)

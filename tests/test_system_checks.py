@@ -342,10 +342,11 @@ def test_validate_refuses_an_fmu_the_run_would_refuse(tmp_path, fmu_dir, capsys)
         load_system(folder)
 
 
-@pytest.mark.parametrize("target", ["SystemStructure.ssd", "chi0w.ssv", "FourierHoming.fmu", "scenario.yaml"])
-def test_an_output_onto_a_file_the_run_reads_is_refused_and_the_file_kept(fmu_dir, tmp_path, capsys, target):
-    """--output onto the SSD, an SSV, an FMU or the scenario the run reads: refused before the
-    run, naming it, the file unchanged."""
+@pytest.mark.parametrize("how", ["path", "hard link", "symbolic link"])
+@pytest.mark.parametrize("target", ["SystemStructure.ssd", "chi0w.ssv", "FourierHoming.fmu", "scenario.png"])
+def test_an_output_onto_a_file_the_run_reads_is_refused_and_the_file_kept(fmu_dir, tmp_path, capsys, target, how):
+    """--output (or --plot) onto the SSD, an SSV, an FMU or the scenario the run reads, by its
+    path or through a link: refused before the run, naming it, the file unchanged."""
     import shutil
 
     from seacosim.cli import main
@@ -354,14 +355,37 @@ def test_an_output_onto_a_file_the_run_reads_is_refused_and_the_file_kept(fmu_di
     system, fmus = tmp_path / "medusa", tmp_path / "fmus"
     shutil.copytree(SYSTEMS["medusa_fourier"], system)
     shutil.copytree(fmu_dir, fmus)
-    scenario = tmp_path / "scenario.yaml"
+    scenario = tmp_path / "scenario.png"  # a scenario's name is free; a figure's must end in .png
     scenario.write_text("version: 1\nevents:\n  - {time: 0.5, set: Plant.current_y, value: -0.03}\n")
-    path = {"FourierHoming.fmu": fmus / target, "scenario.yaml": scenario}.get(target, system / target)
+    path = {"FourierHoming.fmu": fmus / target, "scenario.png": scenario}.get(target, system / target)
     before = path.read_bytes()
-    assert main(["run", str(system), "--fmus", str(fmus), "--stop-time", "1", "--output", str(path),
+    given = {"path": path, "hard link": tmp_path / "hard.png", "symbolic link": tmp_path / "soft.png"}[how]
+    if how == "hard link":
+        os.link(path, given)
+    elif how == "symbolic link":
+        given.symlink_to(path)
+    option = "--plot" if given.suffix == ".png" else "--output"
+    assert main(["run", str(system), "--fmus", str(fmus), "--stop-time", "1", option, str(given),
                  "--scenario", str(scenario)]) == 2
-    assert f"--output {path}: the run reads that file; it would be overwritten" in capsys.readouterr().err
+    assert f"{option} {given}: the command reads that file; it would be overwritten" in capsys.readouterr().err
     assert path.read_bytes() == before
+
+
+def test_two_outputs_of_one_file_and_a_description_onto_its_fmu_are_refused(fmu_dir, tmp_path, capsys):
+    from seacosim.cli import main
+
+    figure = tmp_path / "run.png"
+    assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), "--stop-time", "1", "--output", str(figure),
+                 "--plot", str(figure)]) == 2
+    assert f"--output {figure}: --plot writes that file too" in capsys.readouterr().err
+    assert not figure.exists()
+    fmu = tmp_path / "FourierHoming.fmu"
+    fmu.write_bytes((Path(fmu_dir) / "FourierHoming.fmu").read_bytes())
+    link = tmp_path / "described.dcpx"
+    os.link(fmu, link)
+    assert main(["serve", str(fmu), "--listen", "dcp+udp://127.0.0.1:0", "--describe", str(link)]) == 2
+    assert f"--describe {link}: the command reads that file; it would be overwritten" in capsys.readouterr().err
+    assert fmu.read_bytes() == (Path(fmu_dir) / "FourierHoming.fmu").read_bytes()
 
 
 def test_validate_refuses_what_the_fmus_refuse_at_initialisation_as_run_does(tmp_path, fmu_dir, capsys):
