@@ -262,6 +262,11 @@ def test_any_damaged_checkpoint_is_resumed_or_refused(checkpoint_bytes):
                 with np.load(io.BytesIO(checkpoint_bytes)) as arrays:
                     changed = dict(arrays)
                 changed[data.draw(st.sampled_from(names))] = data.draw(ARRAYS)
+                if data.draw(st.booleans()):  # signed anew: the checks of the values must refuse it
+                    try:
+                        changed["digest"] = np.array(design._digest(changed))
+                    except (TypeError, ValueError):  # an array the digest cannot take is refused unsigned
+                        pass
                 buffer = io.BytesIO()
                 np.savez(buffer, **changed)
                 damaged = buffer.getvalue()

@@ -157,12 +157,19 @@ def _foreign_npz():
     return buffer.getvalue()
 
 
-def _with_array(data, name, value):
+def _with_array(data, name, value, signed=True):
+    """The checkpoint with array `name` replaced; `signed`: its digest made anew, as a writer that
+    got the value wrong would, so that the checks of the values are what refuses it."""
     import io
+
+    from seacosim.orchestration.homing.design import _digest
 
     buffer = io.BytesIO()
     with np.load(io.BytesIO(data), allow_pickle=False) as arrays:
-        np.savez(buffer, **{**arrays, name: value})
+        changed = {**arrays, name: value}
+    if signed:
+        changed["digest"] = np.array(_digest(changed))
+    np.savez(buffer, **changed)
     return buffer.getvalue()
 
 
@@ -182,6 +189,8 @@ DAMAGE = {
     "an npz from something else": lambda good: _foreign_npz(),
     "a population of another size": lambda good: _with_array(good, "X", np.zeros((3, 11))),
     "a broken generator state": lambda good: _with_array(good, "rng_state", np.array('{"bit_generator": "MT19937"}')),
+    "an array changed, its digest not": lambda good: _with_array(good, "F", np.zeros(4), signed=False),
+    "seed J_max 1e308 without a seed": lambda good: _with_array(good, "seed_J_max", np.array(1e308)),
     "X nan": lambda good: _with_values(good, "X", np.nan),
     "X inf": lambda good: _with_values(good, "X", np.inf),
     "X 1e308": lambda good: _with_values(good, "X", 1e308),

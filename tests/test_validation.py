@@ -122,3 +122,16 @@ def test_a_coefficient_table_larger_than_a_table_is_refused_unread(tmp_path):
         f.truncate(3 << 30)
     with pytest.raises(ValueError, match=f"3221225472 bytes, more than the {MAX_BYTES}"):
         load_table(table)
+
+
+@pytest.mark.parametrize("header, message", [
+    ("lambda,b0,c1,b1,b2,c2,b3,c3,b4,c4,b5,c5", "its header names the columns lambda, b0, c1, b1"),
+    ("lambda,b0,b1,c1,b2,c2,b3,c3,b4,c4,b5,c5,b6", "expected lambda, b0, b1, c1"),
+])
+def test_a_coefficient_table_is_read_by_its_column_names_not_positions(tmp_path, header, message):
+    from seacosim.controllers.fourier_homing.coefficients import COLUMNS, TABLE_B8, load_table
+
+    table = tmp_path / "table.csv"
+    table.write_text(TABLE_B8.read_text().replace(",".join(COLUMNS), header))
+    with pytest.raises(ValueError, match=message):
+        load_table(table)

@@ -55,7 +55,17 @@ def write_table(path, rows, comment=""):
 
 
 def _header_line(path):
-    for i, line in enumerate(path.read_text().splitlines()):
+    """The index of the header line, which must name COLUMNS in their order: a table whose
+    columns are swapped or extra is refused, not read by position."""
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except UnicodeDecodeError as error:
+        raise ValueError(f"coefficient table {path} is not UTF-8 text (byte {error.start})") from None
+    for i, line in enumerate(lines):
         if line.startswith("lambda"):
+            names = tuple(name.strip() for name in line.split(","))
+            if names != COLUMNS:
+                raise ValueError(f"coefficient table {path}: its header names the columns {', '.join(names)}; "
+                                 f"expected {', '.join(COLUMNS)}")
             return i
     raise ValueError(f"coefficient table {path} has no header line starting with 'lambda'")

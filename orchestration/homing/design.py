@@ -13,6 +13,7 @@ GA's random generator. A resumed run rebuilds pymoo's GA from the settings and h
 population and generator state, so it goes on exactly as the uninterrupted run would have.
 """
 
+import hashlib
 import io
 import json
 import os
@@ -151,10 +152,10 @@ def _converged(history, settings):
 
 # --- checkpoints -----------------------------------------------------------------------------
 
-CHECKPOINT_FORMAT = "seacosim optimise checkpoint 1"
+CHECKPOINT_FORMAT = "seacosim optimise checkpoint 2"  # 2: with its digest
 # name -> dtype kind of every array a checkpoint holds: nothing more, nothing less
 _ARRAYS = {"format": "U", "settings": "U", "seed_theta": "f", "seed_J_max": "f", "generation": "i",
-           "history": "f", "X": "f", "F": "f", "rng_state": "U"}
+           "history": "f", "X": "f", "F": "f", "rng_state": "U", "digest": "U"}
 # a population of 10 000 over 100 000 generations is some 10 MiB: more is no checkpoint of ours,
 # for the file and for what its arrays declare they hold (checked before any is loaded)
 MAX_BYTES = 64 * MiB
@@ -176,6 +177,17 @@ def _to_arrays(run, settings, seed_theta):
     }
 
 
+def _digest(arrays):
+    """SHA-256 of every array but the digest (name, dtype, shape, bytes): a value changed after
+    the run wrote it (an edit, a bit flipped on the disk) is refused, not resumed from."""
+    digest = hashlib.sha256()
+    for name in sorted(set(_ARRAYS) - {"digest"}):
+        value = np.ascontiguousarray(arrays[name])
+        digest.update(f"{name}:{value.dtype.str}:{value.shape}:".encode())
+        digest.update(value.tobytes())
+    return digest.hexdigest()
+
+
 def _save(path, arrays):
     """Write the checkpoint atomically: under a unique temporary name in the same folder (no two
     runs share it), then renamed over the old one, so that a kill mid-write leaves the previous
@@ -184,7 +196,7 @@ def _save(path, arrays):
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)  # a file object: savez appends no .npz to the name
+            np.savez(f, **arrays, digest=np.array(_digest(arrays)))  # a file object: savez appends no .npz
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
@@ -232,6 +244,8 @@ def _read(path):
         raise _not_a_checkpoint(path, f"wrong dtype of {', '.join(wrong)}")
     if arrays["format"].ndim != 0 or str(arrays["format"]) != CHECKPOINT_FORMAT:
         raise _not_a_checkpoint(path, f"format {arrays['format']!s:.80}, expected {CHECKPOINT_FORMAT!r}")
+    if str(arrays["digest"]) != _digest(arrays):
+        raise _not_a_checkpoint(path, "its arrays do not match their digest: changed after the run wrote them")
     return arrays
 
 
@@ -297,9 +311,10 @@ def _check_values(path, arrays):
             raise _not_a_checkpoint(path, f"{name} holds costs that are not finite and >= 0")
     if (np.diff(history) > 0).any() or history[-1] != F.min():
         raise _not_a_checkpoint(path, "its history is not the non-increasing best cost of its population")
-    seed = arrays["seed_J_max"]
-    if not (np.isfinite(seed) and seed >= 0) and not (np.isnan(seed) and arrays["seed_theta"].size == 0):
-        raise _not_a_checkpoint(path, f"seed J_max {seed} is not a cost")
+    seed, seeded = arrays["seed_J_max"], arrays["seed_theta"].size > 0
+    if not (np.isfinite(seed) and seed >= 0 if seeded else np.isnan(seed)):
+        raise _not_a_checkpoint(path, f"seed J_max {seed} is not a cost" if seeded else
+                                f"seed J_max {seed} without a seed theta (a run without one writes nan)")
 
 
 def _restore(path, algorithm, arrays):
