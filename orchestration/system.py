@@ -35,6 +35,9 @@ SSD_NS = {
 }
 
 
+MAX_DESCRIPTION_BYTES = 64 << 20  # an SSD, SSV or SSM: the shipped ones are a few kB
+
+
 class SystemFileError(ValueError):
     """A system file that cannot run; the message names the offending item."""
 
@@ -89,6 +92,7 @@ class Connection:
     target: str
     input: str
     convert: units.Conversion = units.IDENTITY  # from the output's unit to the input's
+    transformation: units.Conversion = None  # the SSD's LinearTransformation, which replaces `convert`
 
 
 @dataclass
@@ -188,7 +192,11 @@ def _load(path, folder, fmu_dir, check, workdir):
             for parameter_set in binding.parameterValues:
                 given = set()
                 for parameter in parameter_set.parameters:
-                    name = parameter.name[len(prefix):] if parameter.name.startswith(prefix) else parameter.name
+                    if not parameter.name.startswith(prefix):  # SSP: the binding takes the prefixed names
+                        component.warnings.append(f"component {element.name}: parameter {parameter.name} of {where} "
+                                                  f"does not begin with the binding's prefix {prefix!r}; not applied")
+                        continue
+                    name = parameter.name[len(prefix):]
                     if name in given:
                         raise SystemFileError(f"component {element.name}: parameter {name} is given twice in {where}")
                     given.add(name)
@@ -199,9 +207,7 @@ def _load(path, folder, fmu_dir, check, workdir):
                     component.parameters[name] = parameter.value
                     component.declared[name] = Declared(parameter.type, parameter.unit, known, where)
         components[element.name] = component
-    connections = [
-        Connection(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections
-    ]
+    connections = _connections(root)
     system = System(ssd.name or path.stem, path, components, connections, start, stop, _step_size(root),
                     workdir=workdir, fmu_dir=fmu_dir, units=ssd_units)
     for component in components.values():
@@ -209,6 +215,25 @@ def _load(path, folder, fmu_dir, check, workdir):
     if check:
         check_system(system)
     return system
+
+
+def _connections(root):
+    """The system's connections; one with an ssc:LinearTransformation converts by it (target =
+    factor * source + offset, in place of the unit conversion, as libcosim applies it)."""
+    connections = []
+    for element in root.iterfind("ssd:System/ssd:Connections/ssd:Connection", SSD_NS):
+        c = Connection(element.get("startElement"), element.get("startConnector"), element.get("endElement"),
+                       element.get("endConnector"))
+        where = f"connection {c.source}.{c.output} -> {c.target}.{c.input}"
+        for child in element:
+            kind = etree.QName(child).localname if isinstance(child.tag, str) else None
+            if kind == "LinearTransformation":
+                c.transformation = units.Conversion(_finite(child.get("factor", 1.0), f"{where}: factor"),
+                                                    _finite(child.get("offset", 0.0), f"{where}: offset"))
+            elif kind and kind.endswith("Transformation"):
+                raise SystemFileError(f"{where}: an ssc:{kind} is not supported (a LinearTransformation is)")
+        connections.append(c)
+    return connections
 
 
 def _ssv_units(archive, source, where):
@@ -237,6 +262,9 @@ def _as_archive(path):
         with zipfile.ZipFile(buffer, "w") as archive:
             for file in path.rglob("*"):
                 if file.is_file() and file.suffix in (".ssd", ".ssv", ".ssm"):
+                    if file.stat().st_size > MAX_DESCRIPTION_BYTES:  # read whole by the XML parsers
+                        raise SystemFileError(f"{file}: {file.stat().st_size} bytes, more than the "
+                                              f"{MAX_DESCRIPTION_BYTES >> 20} MiB a system description may have")
                     archive.write(file, file.relative_to(path))
         buffer.seek(0)
         return buffer, path
@@ -332,8 +360,9 @@ def load_models(system):
                 raise SystemFileError(f"{where} is declared {connector.type}, the FMU's variable is {variable.type}")
             declared = units.lookup(connector.unit, defined, f"{where} (unit {connector.unit!r})", SystemFileError)
             own = component.units[name]
-            if declared is not None and own is not None:  # the FMU's unit stands; the connector's must agree
-                units.conversion(declared, own, f"{where}: its unit and the FMU's", SystemFileError)
+            if declared is not None and own is not None and declared.exponents + (declared.factor, declared.offset) \
+                    != own.exponents + (own.factor, own.offset):  # a connector cannot contradict its FMU
+                raise SystemFileError(f"{where} is declared in {declared.name}, the FMU's variable is in {own.name}")
             component.units[name] = own or declared
 
 
@@ -374,8 +403,9 @@ def check_connections(system):
             raise SystemFileError(f"{where}: {c.target}.{c.input} is a {target.causality}, not an input")
         if value_type(source) != value_type(target):
             raise SystemFileError(f"{where}: type {source.type} does not match {target.type}")
-        c.convert = units.conversion(system.components[c.source].units.get(c.output),
-                                     system.components[c.target].units.get(c.input), where, SystemFileError)
+        c.convert = c.transformation or units.conversion(system.components[c.source].units.get(c.output),
+                                                         system.components[c.target].units.get(c.input), where,
+                                                         SystemFileError)
     driven = {}
     for c in system.connections:
         other = driven.setdefault((c.target, c.input), c)

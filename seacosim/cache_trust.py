@@ -30,10 +30,27 @@ def untrusted(path):
     return f"is writable by {' and '.join(writers)}" if writers else None
 
 
+def untrusted_ancestor(path):
+    """Why a folder above `path` may not be trusted, or None: as ssh asks of the folders above
+    ~/.ssh, each must belong to this user or root and be writable by nobody else, unless its
+    sticky bit keeps others from renaming what is not theirs (/tmp). Otherwise another user could
+    swap the checked folder for one of their own after the check."""
+    for parent in Path(path).absolute().parents:
+        info = os.stat(parent)
+        if info.st_uid not in (0, os.getuid()):
+            return f"{parent} (a folder above it) belongs to user {info.st_uid}"
+        if info.st_mode & (stat.S_IWGRP | stat.S_IWOTH) and not info.st_mode & stat.S_ISVTX:
+            return f"{parent} (a folder above it) is writable by others than its owner"
+    return None
+
+
 def why_untrusted(folder):
-    """None if `folder` (made 0700 when missing) and all in it may be trusted, else the reason,
-    naming the entry."""
+    """None if `folder` (made 0700 when missing), the folders above it and all in it may be
+    trusted, else the reason, naming the entry."""
     folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    why = untrusted_ancestor(folder)
+    if why is not None:
+        return why
     for path in (folder, *folder.rglob("*")):
         why = untrusted(path)
         if why is not None:

@@ -207,6 +207,9 @@ def cmd_optimise(args):
     return 0
 
 
+MAX_POPULATION, MAX_ICS = 100_000, 100_000  # 1e8 took 19 GB before its first generation
+
+
 def _check_ga_options(args):
     if args.generations < 1:
         raise ValueError(f"--generations must be >= 1 (all generations, a resumed checkpoint's included), "
@@ -216,6 +219,9 @@ def _check_ga_options(args):
                          f"got {args.population}")
     if args.ics < 1:
         raise ValueError(f"--ics must be >= 1, got {args.ics}")
+    if args.population > MAX_POPULATION or args.ics > MAX_ICS:  # a generation is population x ics loops
+        raise ValueError(f"--population (at most {MAX_POPULATION}) and --ics (at most {MAX_ICS}): got "
+                         f"{args.population} and {args.ics}; the paper's are 200 and 100")
     if not 0.0 <= args.tolerance < math.inf:
         raise ValueError(f"--tolerance must be finite and >= 0, got {args.tolerance}")
 

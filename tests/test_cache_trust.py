@@ -45,6 +45,19 @@ def test_an_entry_of_another_user_is_not_trusted(tmp_path, capsys):
     assert "belongs to user 12345" in capsys.readouterr().err
 
 
+def test_a_folder_above_the_cache_that_others_can_write_to_is_not_trusted(tmp_path):
+    """Another user could rename the checked folder away and put theirs in its place after the
+    check (an attack pass did, 4 times in 5): the folders above must be safe too; a sticky one
+    such as /tmp is (others cannot rename what is not theirs)."""
+    parent = tmp_path / "shared"
+    parent.mkdir()
+    parent.chmod(0o777)
+    assert "shared (a folder above it) is writable by others than its owner" in \
+        cache_trust.why_untrusted(parent / "seacosim" / "numba")
+    parent.chmod(0o1777)
+    assert cache_trust.why_untrusted(parent / "seacosim" / "numba") is None
+
+
 def test_a_symbolic_link_in_the_cache_is_not_trusted(tmp_path):
     folder = tmp_path / "cache"
     folder.mkdir(mode=0o700)

@@ -267,7 +267,8 @@ def test_cli_lambdas_that_round_alike_keep_checkpoints_and_rows_of_their_own(tmp
 @pytest.mark.parametrize("option, value", [("--generations", "0"), ("--generations", "-3"), ("--population", "1"),
                                            ("--lambda", "0"), ("--lambda", "1.5"), ("--lambda", "-0.5"),
                                            ("--lambda", "nan"), ("--ics", "0"), ("--tolerance", "-1"),
-                                           ("--seed-theta", "1,x")])
+                                           ("--seed-theta", "1,x"), ("--population", "100000000"),
+                                           ("--ics", "1000000")])
 def test_cli_refuses_a_bad_option_before_computing(tmp_path, monkeypatch, capsys, option, value):
     from seacosim.cli import main
     from seacosim.orchestration.homing import design

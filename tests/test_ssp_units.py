@@ -62,17 +62,33 @@ def with_psi_connector(tmp_path, fmu_dir, unit, definitions=""):
     return system_copy(tmp_path, "medusa_fourier", fmu_dir, edit)
 
 
-def test_a_connector_unit_of_its_variables_dimension_is_taken_and_converts_nothing(tmp_path, fmu_dir):
-    """The FMU declares psi in rad: a connector declared in deg (defined) names the same
-    quantity, and the value passes as the FMUs give and take it."""
-    system = load_system(with_psi_connector(tmp_path, fmu_dir, "deg", DEG))
+def test_a_connector_unit_that_names_the_fmus_own_is_taken(tmp_path, fmu_dir):
+    """The FMU declares psi in rad; the connector says rad too (defined in the SSD)."""
+    rad = '<ssc:Unit name="rad"><ssc:BaseUnit rad="1"/></ssc:Unit>'
+    system = load_system(with_psi_connector(tmp_path, fmu_dir, "rad", rad))
     connection = next(c for c in system.connections if (c.target, c.input) == ("Controller", "psi"))
     assert connection.convert == units.IDENTITY
 
 
+def test_a_linear_transformation_of_a_connection_is_applied(tmp_path, fmu_dir):
+    """ssc:LinearTransformation: target = factor * source + offset (as libcosim applies it): the
+    controller sees x shifted by 10 m, as a system whose recovery point is 10 m along -x would."""
+    from seacosim.orchestration.cosim import run_system
+
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, lambda t: t.replace(
+        '<ssd:Connection startElement="Plant" startConnector="x" endElement="Controller" endConnector="x"/>',
+        '<ssd:Connection startElement="Plant" startConnector="x" endElement="Controller" endConnector="x">'
+        '<ssc:LinearTransformation factor="1" offset="10"/></ssd:Connection>'))
+    shifted = run_system(folder, stop_time=20.0)
+    moved = run_system("medusa_fourier", stop_time=20.0, fmu_dir=fmu_dir, sets=["Controller.x_r=-10"])
+    column = shifted.columns.index("Controller.a_port")
+    assert [row[column] for row in shifted.rows] == pytest.approx([row[column] for row in moved.rows], rel=1e-12)
+
+
 @pytest.mark.parametrize("unit, definitions, message", [
     ("deg", "", "SSD connector 'psi' (unit 'deg'): unit 'deg' is not defined"),
-    ("s", SECOND, "SSD connector 'psi': its unit and the FMU's: s (s) and rad (rad) are not of one dimension"),
+    ("s", SECOND, "SSD connector 'psi' is declared in s, the FMU's variable is in rad"),
+    ("deg", DEG, "SSD connector 'psi' is declared in deg, the FMU's variable is in rad"),
 ])
 def test_a_connector_in_an_unknown_unit_or_another_dimension_is_refused(tmp_path, fmu_dir, unit, definitions, message):
     with pytest.raises(SystemFileError, match=message.replace("(", r"\(").replace(")", r"\)")):
@@ -125,3 +141,26 @@ def test_a_later_binding_overrides_an_earlier_one_with_a_warning(tmp_path, fmu_d
     assert system.components["Controller"].parameters["lambda"] == 0.5
     assert "component Controller: parameter lambda of fourier.ssv is overridden by again.ssv" in system.warnings
     assert math.isclose(system.components["Controller"].parameters["failed_thruster"], 1)
+
+
+def test_a_binding_prefix_selects_the_prefixed_parameters(tmp_path, fmu_dir):
+    """SSP: a ParameterBinding's prefix names the parameters of its source that are this
+    component's (the prefix taken off); the others are not applied, with a warning."""
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir, lambda t: t.replace(
+        '<ssd:ParameterBinding source="fourier.ssv"/>', '<ssd:ParameterBinding source="fourier.ssv" prefix="Law."/>'))
+    ssv = folder / "fourier.ssv"
+    ssv.write_text(ssv.read_text().replace('name="lambda"', 'name="Law.lambda"'))
+    system = load_system(folder)
+    assert system.components["Controller"].parameters == {"lambda": 0.05}
+    assert ("component Controller: parameter failed_thruster of fourier.ssv does not begin with the binding's "
+            "prefix 'Law.'; not applied") in system.warnings
+
+
+def test_a_system_description_larger_than_one_is_refused_unread(tmp_path, fmu_dir):
+    from seacosim.orchestration.system import MAX_DESCRIPTION_BYTES
+
+    folder = system_copy(tmp_path, "medusa_fourier", fmu_dir)
+    with open(folder / "chi0w.ssv", "ab") as f:
+        f.truncate(MAX_DESCRIPTION_BYTES + 1)
+    with pytest.raises(SystemFileError, match="chi0w.ssv: 67108865 bytes, more than the 64 MiB"):
+        load_system(folder)

@@ -15,7 +15,8 @@ def load_table(path=TABLE_B8):
     """{lambda: theta} from a CSV with the header of COLUMNS ('#' lines are comments)."""
     path = Path(path)
     if not path.is_file():
-        raise ValueError(f"coefficient table not found: {path}")
+        raise ValueError(f"coefficient table {path} is not a regular file" if path.exists() else
+                         f"coefficient table not found: {path}")
     if path.stat().st_size > MAX_BYTES:
         raise ValueError(f"coefficient table {path}: {path.stat().st_size} bytes, more than the {MAX_BYTES} a "
                          "table may have (one row of some 200 bytes per lambda)")
