@@ -88,13 +88,20 @@ def main():
           f"SVML on / off: {batch / no_svml:.2f}x")
     ops = operations_per_step(simulate, CHI0, theta, short, *args)
     arithmetic = sum(ops[k] for k in ARITHMETIC)
-    one_core, every_thread = peak_flops(numba)
+    kernels = peak_flops(numba.get_num_threads())
     print(f"  operations per trajectory-step (counted on the plain path): {arithmetic} arithmetic "
           f"({', '.join(f'{ops[k]} {k}' for k in ARITHMETIC if ops[k])}) and "
           f"{sum(ops[k] for k in TRANSCENDENTAL)} sin/cos")
-    print(f"  peak of an FMA kernel: {one_core:.3g} flop/s on one core, {every_thread:.3g} on "
-          f"{numba.get_num_threads()} threads; the engine does {batch * arithmetic:.3g} flop/s, "
-          f"{100 * batch * arithmetic / every_thread:.0f} % of that peak")
+    for name, one_thread, every_thread in kernels:
+        print(f"  peak of FMA chains, {name}: {one_thread:.3g} flop/s on one thread, "
+              f"{every_thread:.3g} on {numba.get_num_threads()}")
+    peak = max(every_thread for _, _, every_thread in kernels)
+    engine = batch * arithmetic
+    if engine > peak:
+        sys.exit(f"the engine's {engine:.3g} flop/s exceed the measured peak {peak:.3g}: "
+                 "the peak kernels did not reach this CPU's limit, no share is printed")
+    print(f"  the engine does {engine:.3g} flop/s: {100 * engine / peak:.0f} % of the peak "
+          f"{peak:.3g} (the higher kernel); 35 % would be {0.35 * peak / arithmetic:.3g} trajectory-steps/s")
 
 
 if __name__ == "__main__":

@@ -36,3 +36,38 @@ def test_the_bare_slaves_of_the_fmu_overhead_bench_run_the_same_model(tmp_path, 
     guarded, bare = outputs
     assert guarded == bare
     assert guarded[0][:2] != [70.26, 70.26]  # the vehicle moved
+
+
+def test_the_peak_kernels_compute_every_chain(tmp_path, monkeypatch):
+    """bench_batch_engine's peak comes from FMA chains in LLVM IR and in C: both compute
+    acc = acc * 0.9999999 + 1e-9 on every chain (none optimised away), the same sum to the bit."""
+    monkeypatch.syspath_prepend(str(BENCH))
+    from flops import c_kernel, llvm_kernel
+
+    n, chains = 1000, 10
+    expected = 0.0
+    for k in range(chains):
+        acc = 1.0 + k
+        for _ in range(n):
+            acc = acc * 0.9999999 + 1e-9
+        expected += acc
+    results = [llvm_kernel(4, chains)(n)]
+    c = c_kernel(4, chains, tmp_path)
+    if c is not None:
+        results.append(c(n))
+    assert results[0] == pytest.approx(expected, rel=1e-13)
+    assert all(r == results[0] for r in results)
+
+
+@pytest.mark.parametrize(("flags", "isa", "lanes"), [
+    ({"sse4_2", "avx", "avx2", "fma"}, "AVX2 + FMA", 4),
+    ({"avx2", "fma", "avx512f"}, "AVX-512 + FMA", 8),
+    ({"sse4_2"}, "SSE4.2", 2),
+    ({"asimd"}, "NEON", 2),
+])
+def test_the_machine_line_names_the_widest_vector_extension(flags, isa, lanes, monkeypatch):
+    monkeypatch.syspath_prepend(str(BENCH))
+    from machine import vector_doubles, vector_isa
+
+    assert vector_isa(flags) == isa
+    assert vector_doubles(flags) == lanes
