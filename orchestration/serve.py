@@ -9,7 +9,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from seacosim.interrupts import check as check_interrupts, deferred
-from seacosim.orchestration import dcpx, workdirs
+from seacosim.orchestration import dcpx, os_real_time, workdirs
 from seacosim.orchestration.dcp_slave import Slave
 from seacosim.orchestration.shipped import resolve_system
 from seacosim.orchestration.system import Component, SystemFileError, open_system
@@ -48,13 +48,16 @@ def parse_address(text, what="address"):
     return host.strip("[]"), int(port)
 
 
-def serve(target, listen, fmu_dir=None, master=None):
-    """Serve until interrupted; prints the address it listens on (port 0: a free one). `master`:
-    the only host whose STC_register starts a session (default: any)."""
+def serve(target, listen, fmu_dir=None, master=None, real_time=None):
+    """Serve until interrupted; prints the address it listens on (port 0: a free one), then what
+    the OS granted of `real_time` (`os_real_time.claim`'s report, asked before). `master`: the
+    only host whose STC_register starts a session (default: any)."""
     address = parse_address(listen, "--listen")
     with served_component(target, fmu_dir) as (component, start_time, _):
         slave = Slave(component, address, start_time=start_time, master_host=master)
         print(f"serving {component.name} ({component.fmu.name}) as a DCP slave on {slave.address}", flush=True)
+        if real_time:
+            print(f"operating system: {os_real_time.summary(real_time)}", flush=True)
         try:
             slave.serve_forever(check_interrupts, deferred)
         except KeyboardInterrupt:

@@ -14,6 +14,7 @@ from seacosim.outputs import PLOT_SUFFIXES, output_path
 from seacosim.parameters import checked
 from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, MAX_STEPS, MAX_SUBSTEPS
 from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions
+from seacosim.orchestration import os_real_time
 from seacosim.orchestration.homing.closed_loop import HomingSetup
 
 FAILED = {"starboard": FAILED_STARBOARD, "port": FAILED_PORT}
@@ -398,12 +399,14 @@ def cmd_hil(args):
     from seacosim.orchestration.hil import run_hil
 
     _check_evaluation(args)
+    granted = _claim_real_time(args)
     _, _, report = run_hil(args.system, remotes=args.remote, factor=args.real_time_factor, scenario=args.scenario,
                            output=args.output, stop_time=args.stop_time, step_size=args.step_size, sets=args.set,
                            fmu_dir=args.fmus, descriptions=args.dcpx, mode=args.op_mode,
                            hard_real_time=args.hard_real_time, catch_up=args.catch_up, deadline=args.deadline,
                            max_lost=args.max_lost, max_failsafe_steps=args.max_failsafe_steps,
                            evaluate=_evaluation(args), plot=args.plot)
+    report["os_real_time"] = granted
     if args.json:
         print_json(report)
         return 0
@@ -415,6 +418,8 @@ def cmd_hil(args):
           f"{report['steps']} steps, step-start lateness p50 {late['p50']:.3f} ms, p99 {late['p99']:.3f} ms, "
           f"max {late['max']:.3f} ms, {report['overruns']} overruns, {report['skipped_periods']} periods skipped "
           f"(--catch-up {report['catch_up']}); DCP slaves in {report['op_mode']}")
+    if granted:
+        print(f"  operating system: {os_real_time.summary(granted)}")
     for name, link in report["links"].items():
         print(f"  link {name}: sent {link['sent']}, received {link['received']}, late {link['late']}, "
               f"stale {link['slave_stale']}, lost {link['lost']}, malformed {link['malformed'] + link['slave_malformed']}, "
@@ -434,8 +439,24 @@ def cmd_serve(args):
         describe(args.target, args.listen, args.fmus, args.describe)
         print(f"wrote {args.describe}")
         return 0
-    serve(args.target, args.listen, args.fmus, args.master)
+    serve(args.target, args.listen, args.fmus, args.master, _claim_real_time(args))
     return 0
+
+
+def _claim_real_time(args):
+    """--rt-priority, --cpus and --lock-memory of `hil` and `serve`: checked, then asked of the OS
+    (`os_real_time`); what it granted, for the report."""
+    cpus = os_real_time.check(args.rt_priority, args.cpus)
+    return os_real_time.claim(args.rt_priority, cpus, args.lock_memory)
+
+
+def _add_real_time_os(parser):
+    parser.add_argument("--rt-priority", type=int, metavar="1-99",
+                        help="run under SCHED_FIFO at this priority, ahead of every normal process (where the OS "
+                             "permits: root or CAP_SYS_NICE; reported either way)")
+    parser.add_argument("--cpus", metavar="LIST", help="keep the process on these CPUs, e.g. 1 or 0,2-3")
+    parser.add_argument("--lock-memory", action="store_true",
+                        help="lock the process's memory in RAM (mlockall), so no page fault waits on the disk")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -600,6 +621,7 @@ def _add_hil(sub):
                      help="end the run (exit 2) once a link has been in fail-safe for more steps than this")
     hil.add_argument("--json", action="store_true", help="print the report as one JSON object")
     hil.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    _add_real_time_os(hil)
     hil.set_defaults(func=cmd_hil)
 
 
@@ -614,6 +636,7 @@ def _add_serve(sub):
     srv.add_argument("--describe", metavar="FILE.dcpx",
                      help="write the slave description (.dcpx) for --listen's address and exit")
     srv.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    _add_real_time_os(srv)
     srv.set_defaults(func=cmd_serve)
 
 

@@ -232,6 +232,7 @@ class CheckedSlave:
         self._sampled_plan = (None, None)  # (time, inputs, parameters and kept state; the plan made of them)
         self._values = {}  # values_of's NamedTuples, until a port of theirs is set
         self._values_using = {}  # port name -> the NamedTuple types in _values with a field of that name
+        self._memo = {}  # memo's {name: (key, value)}
         for status, line in fmu_runtime.REPORT:  # inside an FMU: the interpreter and packages it took
             self.log(line, self.STATUS[status])
 
@@ -384,6 +385,16 @@ class CheckedSlave:
             for name in params_type._fields:
                 self._values_using.setdefault(name, set()).add(params_type)
         return values
+
+    def memo(self, name, key, compute):
+        """compute(), kept under `name` and reused while `key` (a tuple of what it reads) is the
+        same: one model evaluation for all the outputs of one set of inputs, the parameter-only
+        terms once per parameter change. Items compare by identity, then by ==, so a values_of
+        tuple (a new object only once a port of it is set) costs no field-by-field comparison."""
+        kept = self._memo.get(name)
+        if kept is None or len(kept[0]) != len(key) or not all(a is b or a == b for a, b in zip(kept[0], key)):
+            kept = self._memo[name] = (key, compute())
+        return kept[1]
 
     def warn(self, message):
         self.log(message, self.STATUS.warning)

@@ -549,12 +549,47 @@ def test_reads_follow_every_set_step_tunable_change_and_restore_exactly(fmus):
     power.free()
 
 
+def test_one_model_evaluation_per_set_of_inputs_and_parameter_terms_once(fmus, monkeypatch):
+    """A call set (set a, u, r; doStep; get P, E, I, n) evaluates the L-model once and its blade
+    angles (parameters only) once for the run; FourierHoming's two commands are one law."""
+    power = started(fmus["ThrusterPower"], "counted_power")
+    vrs = {v.name: v.valueReference for v in power.model.modelVariables}
+    module = fmu_module(power, "fmus.thruster_power.fmu")
+    calls = {"operating_point": 0, "blade_angle_terms": 0}
+    for name in calls:
+        def counted(*args, _name=name, _fn=getattr(module, name)):
+            calls[_name] += 1
+            return _fn(*args)
+        monkeypatch.setattr(module, name, counted)
+    outputs = [vrs[n] for n in ("P", "E", "I", "n")]
+    for i, a in enumerate((30.0, 31.0, 32.0)):
+        power.fmu.setReal([vrs["a"], vrs["u"], vrs["r"]], [a, 0.6, 0.05])
+        power.fmu.doStep(0.1 * i, 0.1)
+        power.fmu.getReal(outputs)
+    assert calls == {"operating_point": 3, "blade_angle_terms": 1}
+    power.free()
+
+    law = started(fmus["FourierHoming"], "counted_law")
+    vrs = {v.name: v.valueReference for v in law.model.modelVariables}
+    module = fmu_module(law, "controllers.fourier_homing.fmu")
+    evaluations = []
+    fourier_law = module.fourier_law
+    monkeypatch.setattr(module, "fourier_law", lambda *args: evaluations.append(args) or fourier_law(*args))
+    for i, x in enumerate((70.0, 69.0)):
+        law.fmu.setReal([vrs["x"], vrs["y"], vrs["psi"]], [x, 70.0, 5.1])
+        law.fmu.doStep(0.1 * i, 0.1)
+        a_port, a_starboard = law.fmu.getReal([vrs["a_port"], vrs["a_starboard"]])
+        assert (a_port, a_starboard) == tuple(map(float, fourier_law(*evaluations[-1])))
+    assert len(evaluations) == 2
+    law.free()
+
+
 def test_a_non_finite_feedthrough_output_is_refused_when_read(fmus, monkeypatch):
     """P depends on the inputs it is read with, so it is checked at the read; E, the state, at doStep."""
     power = started(fmus["ThrusterPower"], "nan_power")
     vrs = {v.name: v.valueReference for v in power.model.modelVariables}
     module = fmu_module(power, "fmus.thruster_power.fmu")
-    monkeypatch.setattr(module, "thruster_power", lambda *args: math.nan)
+    monkeypatch.setattr(module, "operating_point", lambda *args: (1.0, math.nan, math.nan))
     power.fmu.setReal([vrs["a"]], [30.0])
     refused(power, lambda: power.fmu.getReal([vrs["P"]]), "P = nan", "not returned")
     refused(power, lambda: power.fmu.doStep(0.0, 0.1), "failed and was undone", "non-finite E", status=DISCARD)

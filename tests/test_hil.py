@@ -166,6 +166,23 @@ def test_hil_reports_the_homing_metrics_and_plots_as_run_does(controller, fmu_di
     assert "J_ISE" in printed and "t_first" in printed and "link Controller" in printed
 
 
+def test_what_the_os_granted_for_real_time_is_in_the_report(controller, fmu_dir):
+    """--rt-priority, --cpus and --lock-memory: each in the report's os_real_time, granted or
+    refused with a reason; the run's results are those of a run without them. In a child
+    process, so that this one keeps its scheduling."""
+    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "hil", "medusa_fourier", "--remote",
+                           f"Controller={controller.address}", "--real-time-factor", "50", "--stop-time", "20",
+                           "--fmus", str(fmu_dir), "--deadline", "0.5", "--rt-priority", "5", "--cpus", "0",
+                           "--lock-memory", "--json"], capture_output=True, text=True, check=True)
+    report = json.loads(done.stdout.strip().splitlines()[-1])
+    granted = report["os_real_time"]
+    assert [granted[k]["requested"] for k in ("scheduler", "affinity", "memory_locked")] == [
+        "SCHED_FIFO priority 5", "CPUs [0]", "mlockall(MCL_CURRENT | MCL_FUTURE)"]
+    assert all(entry["granted"] or entry["reason"] for entry in granted.values())
+    jacobi = run_homing_system("medusa_fourier", algorithm=JACOBI, stop_time=20.0, fmu_dir=fmu_dir)
+    assert report["metrics"]["J_ISE"] == pytest.approx(jacobi["J_ISE"], rel=1e-12)
+
+
 def test_events_on_a_remote_controllers_inputs_apply_as_they_do_in_process(controller, fmu_dir, tmp_path, capsys):
     """Bias, noise, override and release on the served controller's inputs, as the README's example
     has them: the HIL run equals `run`'s Jacobi run of the same scenario; its links under `run`
@@ -431,6 +448,8 @@ def test_reference_endpoint_in_plain_python_runs_as_the_controller(fmu_dir, mode
     (["--hard-real-time", "--real-time-factor", "10"], "--hard-real-time runs at real time"),
     (["--op-mode", "srt", "--real-time-factor", "10"], "--op-mode srt runs at real time"),
     (["--step-size", "-1"], "step size -1.0 must be > 0"),
+    (["--rt-priority", "100"], "--rt-priority must be 1 .. 99"),
+    (["--cpus", "0-"], "--cpus '0-': expected CPU numbers"),
 ])
 def test_bad_hil_arguments_are_refused_before_the_run(fmu_dir, capsys, argv, message):
     assert main(["hil", "medusa_fourier", "--fmus", str(fmu_dir), *argv]) == 2

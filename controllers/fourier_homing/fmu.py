@@ -1,7 +1,5 @@
 """FourierHoming FMU: the Fourier-series homing law of model.py (eqs. 23-26) behind FMI ports."""
 
-import numpy as np
-
 from seacosim.controllers.fourier_homing.coefficients import COLUMNS, TABLE_B8, theta_for_lambda
 from seacosim.controllers.fourier_homing.model import fourier_law
 from seacosim.connectors import MEDUSA_HOMING
@@ -26,7 +24,8 @@ class FourierHoming(CheckedSlave):
         Port("coefficients_file", PARAMETER, "", "coefficient table in Table B.8's format (CSV; empty: Table B.8)",
              "", text=True),
     ) + COEFFICIENT_PORTS
-    # the coefficients in use, picked at initialisation: a restored state brings its own
+    # the coefficients in use, picked at initialisation: a restored state brings its own. A tuple
+    # of floats: the law's arithmetic on them is plain Python's, and memo compares them by ==
     hidden_state = ("theta",)
 
     def __init__(self, **kwargs):
@@ -35,18 +34,17 @@ class FourierHoming(CheckedSlave):
 
     def initialize(self):
         if self.coefficients == 1:
-            self.theta = np.array([getattr(self, name) for name in COLUMNS[1:]])
+            self.theta = tuple(float(getattr(self, name)) for name in COLUMNS[1:])
             return
         try:
             table = self.coefficients_file or self.resource(TABLE_B8)
-            self.theta = theta_for_lambda(getattr(self, "lambda"), table)  # "lambda" is a keyword
+            self.theta = tuple(map(float, theta_for_lambda(getattr(self, "lambda"), table)))  # "lambda" is a keyword
         except ValueError as error:
             self._refuse("lambda", str(error))
 
     def output(self, name):
         if self.theta is None:  # before initialisation: the start value
             return 0.0
-        a_port, a_starboard = fourier_law(
-            self.x, self.y, self.psi, self.theta, self.x_r, self.y_r, self.a_min, self.a_max, self.failed_thruster
-        )
+        inputs = (self.x, self.y, self.psi, self.theta, self.x_r, self.y_r, self.a_min, self.a_max, self.failed_thruster)
+        a_port, a_starboard = self.memo("law", inputs, lambda: fourier_law(*inputs))  # one evaluation for both
         return float(a_port if name == "a_port" else a_starboard)

@@ -37,9 +37,9 @@ class MedusaPlant(CheckedSlave):
     def output(self, name, plan=None):
         if name not in APPLIED:
             return super().output(name, plan)
-        conditions = self.values_of(PlantConditions)
-        applied = applied_commands(self.a_port, self.a_starboard, conditions.failed_thruster, conditions.fault_time,
-                                   self.time, self.values_of(MedusaParams))
+        conditions, params = self.values_of(PlantConditions), self.values_of(MedusaParams)
+        inputs = (self.a_port, self.a_starboard, conditions.failed_thruster, conditions.fault_time, self.time, params)
+        applied = self.memo("applied", inputs, lambda: applied_commands(*inputs))  # one evaluation for both
         return float(applied[APPLIED.index(name)])
 
     def advance(self, t, h):

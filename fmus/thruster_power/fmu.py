@@ -1,8 +1,10 @@
 """ThrusterPower FMU: the L-model power of one stern thruster (model.py) and its energy."""
 
-from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, motor_current, propeller_speed, thruster_power
+from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, operating_point
 from seacosim.connectors import VELOCITY, inputs
 from seacosim.fmi_slave import CheckedSlave, INPUT, OUTPUT, Port, parameter_ports
+
+_POINT = {"n": 0, "I": 1, "P": 2}  # the outputs' places in operating_point's tuple
 
 
 class ThrusterPower(CheckedSlave):
@@ -27,12 +29,14 @@ class ThrusterPower(CheckedSlave):
     def output(self, name):
         if name == "E":
             return self.E
+        return self.memo("point", (self.a, self.u, self.r, self.params()), self.operating_point)[_POINT[name]]
+
+    def operating_point(self):
+        """(n, I, P with the hotel power) at the present inputs and parameters."""
         params = self.params()
-        if name == "n":
-            return propeller_speed(self.a, params.n_max)[0]
-        if name == "I":
-            return motor_current(self.a, self.u, self.r, params.l_y, params, blade_angle_terms(params))
-        return params.P_p + thruster_power(self.a, self.u, self.r, params.l_y, params, blade_angle_terms(params))
+        angles = self.memo("angles", (params,), lambda: blade_angle_terms(params))  # parameters only
+        n, current, P = operating_point(self.a, self.u, self.r, params.l_y, params, angles)
+        return n, current, params.P_p + P
 
     def params(self):
         return self.values_of(PowerParams)

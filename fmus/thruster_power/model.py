@@ -87,11 +87,18 @@ def motor_current(a, u, r, l_y, p, angles):
 
 
 @jitable
-def thruster_power(a, u, r, l_y, p, angles):
-    """Electrical power (W) drawn by one thruster, eq. 27 corrected, without the hotel load."""
+def operating_point(a, u, r, l_y, p, angles):
+    """(n, I, P) of one thruster: propeller speed (1/s, eq. 4), motor current (A, eq. 28) and the
+    electrical power it draws (W, eq. 27 corrected), without the hotel load."""
     n, w = propeller_speed(a, p.n_max)
     current = motor_current(a, u, r, l_y, p, angles)
-    return p.R_a * current * current + p.K_e * n * current
+    return n, current, p.R_a * current * current + p.K_e * n * current
+
+
+@jitable
+def thruster_power(a, u, r, l_y, p, angles):
+    """Electrical power (W) drawn by one thruster, eq. 27 corrected, without the hotel load."""
+    return operating_point(a, u, r, l_y, p, angles)[2]
 
 
 @jitable
