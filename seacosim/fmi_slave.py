@@ -228,6 +228,8 @@ class CheckedSlave:
         self._output_vrs = {vr for vr, port in self._port_of.items() if port.kind == OUTPUT}
         self._output_values = None  # {output: value} at the present inputs and state, until one changes
         self.sampled = type(self).make_plan is not CheckedSlave.make_plan
+        # no state to advance and no output of the state: a doStep only moves the time (a law)
+        self._stateless = not self.sampled and not self._state_outputs and type(self).advance is CheckedSlave.advance
         self._plan_key = _getter([port.name for port in self.ports if port.kind != OUTPUT])
         self._sampled_plan = (None, None)  # (time, inputs, parameters and kept state; the plan made of them)
         self._values = {}  # values_of's NamedTuples, until a port of theirs is set
@@ -389,10 +391,11 @@ class CheckedSlave:
     def memo(self, name, key, compute):
         """compute(), kept under `name` and reused while `key` (a tuple of what it reads) is the
         same: one model evaluation for all the outputs of one set of inputs, the parameter-only
-        terms once per parameter change. Items compare by identity, then by ==, so a values_of
-        tuple (a new object only once a port of it is set) costs no field-by-field comparison."""
+        terms once per parameter change. Tuples compare item by item, by identity first, so a
+        values_of tuple (a new object only once a port of it is set) costs no field-by-field
+        comparison; key items must compare to a bool by == (numbers, strings, tuples)."""
         kept = self._memo.get(name)
-        if kept is None or len(kept[0]) != len(key) or not all(a is b or a == b for a, b in zip(kept[0], key)):
+        if kept is None or kept[0] != key:
             kept = self._memo[name] = (key, compute())
         return kept[1]
 
@@ -462,6 +465,11 @@ class CheckedSlave:
             self.log(f"doStep at t = {current_time} refused: " + "; ".join(self.invalid.values()), self.STATUS.error)
             self.discarded = True
             return False
+        if self._stateless:  # nothing that could fail or need undoing
+            self.time = current_time + step_size
+            self._output_values = None
+            self.discarded = False
+            return True
         mark = self._mark()
         try:
             with np.errstate(all="ignore"):  # a bad value is reported below, through the FMI log
