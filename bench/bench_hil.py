@@ -7,8 +7,13 @@ in another process over UDP loopback.
    with 0 overruns.
 2. NRT at the 0.1 s step for K = 10, 100 and up by 25 % while the factor reached stays within
    1 % of the target: the largest K this machine sustains.
+3. A busy machine: a busy loop on every core, SRT at the 0.01 s step, first as a normal process,
+   then with what `hil` and `serve` ask of the OS (--rt-priority 50, --lock-memory; the master
+   and the slave each on a CPU of its own where there are two): overruns and p99 lateness of
+   both, the OS's answers printed. This part's claims stay on this process: it runs last.
 Needs build/fmus (make fmus)."""
 
+import os
 import re
 import signal
 import subprocess
@@ -18,6 +23,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
 
+from seacosim.orchestration import os_real_time  # noqa: E402
 from seacosim.orchestration.hil import run_hil  # noqa: E402
 
 FMUS = Path("build") / "fmus"
@@ -25,10 +31,11 @@ SLAVE_LINE = re.compile(r"lateness p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([\d.]+
 
 
 class ServedController:
-    def __init__(self):
+    def __init__(self, options=()):
         self.process = subprocess.Popen([sys.executable, "-m", "seacosim.cli", "serve", "medusa_fourier.Controller",
-                                         "--fmus", str(FMUS)], stdout=subprocess.PIPE, text=True)
+                                         "--fmus", str(FMUS), *options], stdout=subprocess.PIPE, text=True)
         self.address = self.process.stdout.readline().strip().rsplit(" ", 1)[-1]
+        self.granted = self.process.stdout.readline().strip() if options else ""
 
     def stop(self):
         """The slave's own lateness and overruns, from the summary it prints on SIGINT."""
@@ -45,8 +52,10 @@ def run(address, factor, wall_seconds, step, mode):
     return report
 
 
-def real_time(step, wall_seconds):
-    served = ServedController()
+def real_time(step, wall_seconds, served_options=()):
+    served = ServedController(served_options)
+    if served.granted:
+        print(f"  slave: {served.granted.removeprefix('operating system: ')}")
     try:
         report = run(served.address, 1.0, wall_seconds, step, "srt")
     finally:
@@ -65,6 +74,24 @@ def main():
     held = [step for step, seconds in ((0.1, 30.0), (0.01, 20.0), (0.001, 10.0)) if real_time(step, seconds) == 0]
     print(f"smallest step held with 0 overruns at both ends: {min(held) if held else 'none'} s")
     print("2. NRT, the 0.1 s step, faster than real time")
+    faster_than_real_time()
+    print(f"3. a busy loop on each of the {os.cpu_count()} cores, SRT at the 0.01 s step")
+    hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count())]
+    try:
+        print("  as normal processes:")
+        real_time(0.01, 20.0)
+        cpus = os.cpu_count() >= 2
+        granted = os_real_time.claim(50, {0} if cpus else None, lock_memory=True)
+        print(f"  master: {os_real_time.summary(granted)}")
+        options = ["--rt-priority", "50", "--lock-memory", *(["--cpus", "1"] if cpus else [])]
+        print("  with SCHED_FIFO and locked memory:")
+        real_time(0.01, 20.0, options)
+    finally:
+        for hog in hogs:
+            hog.kill()
+
+
+def faster_than_real_time():
     served = ServedController()
     try:
         def reached(factor, seconds):

@@ -2,8 +2,9 @@
 resident memory when the command has finished (its results written), for 1e3, 1e4 and 1e5
 steps, each a fresh process, side by side in one run. Anonymous memory (the heap: what a run
 would grow) and file-backed memory (the row spool's map, `observers.RowSpool`, paged in as the
-summary and the CSV read it, and dropped by the OS under pressure) are told apart
-(/proc/self/status). Issue target: anonymous growth at most 1 MB per 1e5 steps."""
+summary reads it, and dropped by the OS under pressure) are told apart (/proc/self/status).
+The peak (VmHWM) counts the spool's pages while the summary reads them. Issue target:
+anonymous growth at most 1 MB per 1e5 steps."""
 
 import json
 import subprocess
@@ -27,10 +28,14 @@ sys.exit(code)
 
 
 def memory(steps, fmus, folder):
+    """({status field: kB}, the number of result columns) of one run."""
+    csv = Path(folder) / f"run_{steps}.csv"
     done = subprocess.run(
         [sys.executable, "-c", PROBE, "run", "medusa_fourier", "--fmus", str(fmus), "--stop-time", str(steps * H),
-         "--output", str(Path(folder) / f"run_{steps}.csv"), "--json"], capture_output=True, text=True, check=True)
-    return json.loads(done.stderr.strip().splitlines()[-1])  # kB
+         "--output", str(csv), "--json"], capture_output=True, text=True, check=True)
+    with open(csv) as f:
+        columns = len(f.readline().split(","))
+    return json.loads(done.stderr.strip().splitlines()[-1]), columns
 
 
 def main(fmus=Path("build/fmus")):
@@ -39,13 +44,17 @@ def main(fmus=Path("build/fmus")):
     print(f"  {'steps':>8s} {'anonymous':>10s} {'file-backed':>12s} {'peak (VmHWM)':>13s}")
     with tempfile.TemporaryDirectory() as folder:
         results = {steps: memory(steps, fmus, folder) for steps in STEPS}
+    columns = results[STEPS[-1]][1]
+    results = {steps: kb for steps, (kb, _) in results.items()}
     for steps, kb in results.items():
         print(f"  {steps:8d} {kb['RssAnon'] / 1024:10.1f} {kb['RssFile'] / 1024:12.1f} {kb['VmHWM'] / 1024:13.1f}")
     first, last = results[STEPS[0]], results[STEPS[-1]]
     per_1e5 = 1e5 / (STEPS[-1] - STEPS[0]) / 1024
     print(f"  growth per 1e5 steps: anonymous {(last['RssAnon'] - first['RssAnon']) * per_1e5:.2f} MB (target <= 1), "
-          f"file-backed {(last['RssFile'] - first['RssFile']) * per_1e5:.2f} MB "
-          f"(the spool's map: {8 * 1e5 / 2**20:.2f} MB per column per 1e5 steps, read back for the summary)")
+          f"file-backed {(last['RssFile'] - first['RssFile']) * per_1e5:.2f} MB, peak "
+          f"{(last['VmHWM'] - first['VmHWM']) * per_1e5:.2f} MB; the row spool of {columns} columns is "
+          f"{columns * 8 * 1e5 / 2**20:.2f} MB per 1e5 steps, mapped and read once for the summary (file-backed "
+          "pages the OS may drop), then unmapped")
 
 
 if __name__ == "__main__":

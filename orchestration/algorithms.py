@@ -57,9 +57,15 @@ class GaussSeidel:
     def __init__(self, system):
         self.order = resolution_order(system)
         feeds = {name: feedthrough(c.model) for name, c in system.components.items()}
-        # outputs without feedthrough are final at t_i before any input is set; read those first
-        self._read_first = [name for name in self.order if not all(feeds[name].values())]
+        # outputs without feedthrough are final at t_i before any input is set: read those first
+        # where a component set before this one's read after its own inputs takes them
         self._read_after = {name for name in self.order if any(feeds[name].values())}
+        position = {name: k for k, name in enumerate(self.order)}
+        consumers = {name: set() for name in self.order}
+        for c in system.connections:
+            consumers[c.source].add(c.target)
+        self._read_first = [name for name in self.order if not all(feeds[name].values()) and (
+            name not in self._read_after or any(position[c] <= position[name] for c in consumers[name]))]
 
     def exchange(self, read, write):
         """One step's reads and sets: read(name) the outputs of a component, write(name) its inputs."""

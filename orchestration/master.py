@@ -18,7 +18,9 @@ from seacosim.interrupts import check as check_interrupts, deferred
 from seacosim.orchestration.algorithms import GAUSS_SEIDEL, algorithm as make_algorithm
 from seacosim.orchestration.instance import Instance, RunError, call
 from seacosim.orchestration.observers import FiniteValues, ResultCsv, RowSpool
+from seacosim.orchestration.step_calls import step_calls
 from seacosim.orchestration.system import SystemFileError
+from seacosim.orchestration.units import IDENTITY
 
 
 def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, output=None, scenario=None, pacer=None,
@@ -56,14 +58,25 @@ def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, outpu
             for name in steps.order:
                 _initialise(instances[name], system.components[name], start, stop)
 
+            calls = {name: step_calls(instances[name], input_names[name]) for name in steps.order}
+            # each input's source as (component, index in its outputs, unit conversion or None)
+            places = {name: {v.name: k for k, v in enumerate(instances[name].outputs)} for name in steps.order}
+            sources = {name: [(c.source, places[c.source][c.output], None if c.convert == IDENTITY else c.convert)
+                              for c in links] for name, links in inputs_of.items()}
+
             def read(name):
-                outputs[name] = call(instances[name], t, instances[name].get_outputs)
+                outputs[name] = call(instances[name], t, calls[name].get)
 
             def write(name):
-                names, values = input_names[name], [c.convert(outputs[c.source][c.output]) for c in inputs_of[name]]
-                for manipulator in manipulators:
+                values = [outputs[source][k] if convert is None else convert(outputs[source][k])
+                          for source, k, convert in sources[name]]
+                names = input_names[name]
+                for manipulator in manipulators:  # it may add names (a parameter it overrides)
                     names, values = manipulator.values_for(name, t, names, values)
-                if names:
+                if names == input_names[name]:
+                    if names:
+                        call(instances[name], t, calls[name].set, values)
+                elif names:
                     call(instances[name], t, instances[name].set, names, values)
 
             for i in range(n_steps + 1):
@@ -72,14 +85,15 @@ def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, outpu
                 if pacer is not None:
                     pacer.wait(i)
                 steps.exchange(read, write)
-                row = [t] + [outputs[name][v.name] for name in steps.order for v in instances[name].outputs]
+                row = [t]
+                for name in steps.order:
+                    row += outputs[name]
                 for observer in told:
                     observer.step(t, row)
                 if i == n_steps:
                     break
                 for name in steps.order:
-                    call(instances[name], t, instances[name].fmu.doStep, currentCommunicationPoint=t,
-                         communicationStepSize=h)
+                    call(instances[name], t, calls[name].do_step, t, h)
             return columns, spool.array()
     finally:
         for observer in told:

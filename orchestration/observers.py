@@ -10,6 +10,7 @@ import io
 import math
 import tempfile
 import time
+from array import array
 
 import numpy as np
 
@@ -28,6 +29,8 @@ class FiniteValues:
         self.columns = columns
 
     def step(self, t, row):
+        if math.isfinite(sum(row)):  # NaN or inf in any makes the sum so (and finite values may overflow it)
+            return
         bad = next(((c, v) for c, v in zip(self.columns[1:], row[1:]) if not math.isfinite(v)), None)
         if bad is not None:
             column, value = bad
@@ -51,7 +54,7 @@ class RowSpool:
         self.width = len(columns)
 
     def step(self, t, row):
-        self.file.write(np.asarray(row, dtype=float).tobytes())
+        self.file.write(array("d", row))
         self.count += 1
 
     def array(self):
