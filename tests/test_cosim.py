@@ -236,3 +236,42 @@ def test_cli_run_reports_bad_input(argv, message, fmu_dir):
     done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--fmus", str(fmu_dir), *argv],
                           capture_output=True, text=True)
     assert done.returncode == 2 and message in done.stderr
+
+
+def test_gauss_seidel_reads_a_component_first_only_where_a_component_before_it_takes_its_outputs(fmu_dir):
+    """medusa_fourier: the controller needs the plant's pose before the plant's inputs are set;
+    nobody takes the power model's outputs, so it is read once, after its inputs."""
+    from seacosim.orchestration.algorithms import GaussSeidel
+
+    calls = []
+    GaussSeidel(load_system(SYSTEMS["medusa_fourier"], fmu_dir)).exchange(
+        lambda name: calls.append(("read", name)), lambda name: calls.append(("write", name)))
+    assert calls == [("read", "Plant"), ("write", "Controller"), ("read", "Controller"), ("write", "Plant"),
+                     ("read", "Plant"), ("write", "Power"), ("read", "Power")]
+
+
+def test_the_step_calls_of_fmi2_fmus_go_to_their_library_and_give_what_fmpy_gives(fmu_dir):
+    """step_calls.DirectCalls (FMI 2.0, Reals) reads, sets and steps as fmpy's own calls do; an
+    FMI 3.0 instance keeps its driver's calls; a refused call raises fmpy's FMICallException."""
+    from fmpy.fmi1 import FMICallException
+
+    from seacosim.orchestration.instance import Instance
+    from seacosim.orchestration.step_calls import DirectCalls, InstanceCalls, step_calls
+
+    for system, kind in (("medusa_fourier", DirectCalls), ("medusa_fourier_fmi3", InstanceCalls)):
+        plant = Instance(load_system(SYSTEMS[system], fmu_dir).components["Plant"])
+        try:
+            plant.fmu.setupExperiment(startTime=0.0)
+            plant.fmu.enterInitializationMode()
+            plant.fmu.exitInitializationMode()
+            calls = step_calls(plant, ["a_port", "a_starboard"])
+            assert type(calls) is kind
+            calls.set([40.0, 0.0])
+            calls.do_step(0.0, 0.1)
+            outputs = plant.get_outputs()
+            assert calls.get() == [outputs[v.name] for v in plant.outputs]
+            assert outputs["a_port_applied"] == 40.0 and outputs["u"] > 0.0
+            with pytest.raises(FMICallException):
+                calls.do_step(0.0, -0.1)  # a negative step size: refused by the FMU
+        finally:
+            plant.free()
