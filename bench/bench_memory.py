@@ -1,6 +1,8 @@
 """Memory of `seacosim run medusa_fourier` against the length of the run: the process's
-resident memory when the command has finished (its results written), for 1e3, 1e4 and 1e5
-steps, each a fresh process, side by side in one run. Anonymous memory (the heap: what a run
+resident memory when the command has finished (its results written), for 1e3, 1e4, 1e5 and
+2e5 steps, each a fresh process, side by side in one run. Growth is taken from 1e4 steps on: the
+result CSV holds up to a second of rows before it writes them (`observers.FLUSH_SECONDS`),
+about 1.5 MB that a run shorter than a second never fills. Anonymous memory (the heap: what a run
 would grow) and file-backed memory (the row spool's map, `observers.RowSpool`, paged in as the
 summary reads it, and dropped by the OS under pressure) are told apart (/proc/self/status).
 The peak (VmHWM) counts the spool's pages while the summary reads them. Issue target:
@@ -15,7 +17,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
 
-STEPS = (1_000, 10_000, 100_000)
+STEPS = (1_000, 10_000, 100_000, 200_000)
 H = 0.1
 # the command in-process, with /proc/self/status read after it returns
 PROBE = """import json, sys
@@ -48,8 +50,8 @@ def main(fmus=Path("build/fmus")):
     results = {steps: kb for steps, (kb, _) in results.items()}
     for steps, kb in results.items():
         print(f"  {steps:8d} {kb['RssAnon'] / 1024:10.1f} {kb['RssFile'] / 1024:12.1f} {kb['VmHWM'] / 1024:13.1f}")
-    first, last = results[STEPS[0]], results[STEPS[-1]]
-    per_1e5 = 1e5 / (STEPS[-1] - STEPS[0]) / 1024
+    first, last = results[STEPS[1]], results[STEPS[-1]]
+    per_1e5 = 1e5 / (STEPS[-1] - STEPS[1]) / 1024
     print(f"  growth per 1e5 steps: anonymous {(last['RssAnon'] - first['RssAnon']) * per_1e5:.2f} MB (target <= 1), "
           f"file-backed {(last['RssFile'] - first['RssFile']) * per_1e5:.2f} MB, peak "
           f"{(last['VmHWM'] - first['VmHWM']) * per_1e5:.2f} MB; the row spool of {columns} columns is "

@@ -473,12 +473,16 @@ class CheckedSlave:
         mark = self._mark()
         try:
             with np.errstate(all="ignore"):  # a bad value is reported below, through the FMI log
-                self.time = current_time
                 values = None
                 if self.sampled:  # it keeps here its plan at t, made with the inputs of t
+                    # the plan the reads at this point made: at our time where the master's t
+                    # differs from it only by rounding (20.000000000000004 for 20.0: a second solve)
+                    if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
+                        self.time = current_time
                     values = self._evaluate(self._outputs)
                     for name, value in self._plan().items():
                         setattr(self, name, value)
+                self.time = current_time
                 self.advance(current_time, step_size)
                 self.time = current_time + step_size
                 self._output_values = None  # the step changed the state (parameters it leaves alone)

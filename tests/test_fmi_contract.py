@@ -584,6 +584,23 @@ def test_one_model_evaluation_per_set_of_inputs_and_parameter_terms_once(fmus, m
     law.free()
 
 
+def test_a_sampled_controller_solves_once_per_sample_whatever_the_rounding_of_the_masters_time(fmus, monkeypatch):
+    """MpcHoming re-plans every `applied` s: a read at the slave's time (the sum of its steps)
+    and the doStep at the master's t = i h, which differ by rounding (20.000000000000004 against
+    20.0), are one communication point and one solve (they were two at a third of the samples)."""
+    mpc = started(fmus["MpcHoming"], "counted_mpc")
+    vrs = {v.name: v.valueReference for v in mpc.model.modelVariables}
+    module = fmu_module(mpc, "controllers.mpc_homing.fmu")
+    solves = []
+    plan = module.plan
+    monkeypatch.setattr(module, "plan", lambda *args: solves.append(args[0]) or plan(*args))
+    for i in range(61):  # a plan a second (QUICK), read as a Gauss-Seidel master reads it
+        mpc.fmu.getReal([vrs["a_port"]])
+        mpc.fmu.doStep(i * 0.1, 0.1)
+    assert len(solves) == 7  # t = 0, 1, ..., 6 s
+    mpc.free()
+
+
 def test_a_non_finite_feedthrough_output_is_refused_when_read(fmus, monkeypatch):
     """P depends on the inputs it is read with, so it is checked at the read; E, the state, at doStep."""
     power = started(fmus["ThrusterPower"], "nan_power")
