@@ -7,7 +7,10 @@ in another process over UDP loopback.
    with 0 overruns.
 2. NRT at the 0.1 s step for K = 10, 100 and up by 25 % while the factor reached stays within
    1 % of the target: the largest K this machine sustains.
-3. A busy machine: a busy loop on every core, SRT at the 0.01 s step, first as a normal process,
+3. The round trip of one NRT step (request to answer: STC_do_step, its notification,
+   STC_send_outputs, the outputs) of the served controller, against a bare Python UDP echo
+   of one datagram each way on the same loopback, p50 / p99.
+4. A busy machine: a busy loop on every core, SRT at the 0.01 s step, first as a normal process,
    then with what `hil` and `serve` ask of the OS (--rt-priority 50, --lock-memory; the master
    and the slave each on a CPU of its own where there are two): overruns and p99 lateness of
    both, the OS's answers printed. This part's claims stay on this process: it runs last.
@@ -16,9 +19,13 @@ Needs build/fmus (make fmus)."""
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
+import time
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).parent))
 from machine import describe  # noqa: E402
@@ -75,7 +82,9 @@ def main():
     print(f"smallest step held with 0 overruns at both ends: {min(held) if held else 'none'} s")
     print("2. NRT, the 0.1 s step, faster than real time")
     faster_than_real_time()
-    print(f"3. a busy loop on each of the {os.cpu_count()} cores, SRT at the 0.01 s step")
+    print("3. round trip on loopback, p50 / p99")
+    round_trips()
+    print(f"4. a busy loop on each of the {os.cpu_count()} cores, SRT at the 0.01 s step")
     hogs = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(os.cpu_count())]
     try:
         print("  as normal processes:")
@@ -89,6 +98,42 @@ def main():
     finally:
         for hog in hogs:
             hog.kill()
+
+
+ECHO = """import socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.bind(("127.0.0.1", 0))
+print(s.getsockname()[1], flush=True)
+while True:
+    data, peer = s.recvfrom(2048)
+    s.sendto(data, peer)
+"""
+
+
+def round_trips(count=5000):
+    echo = subprocess.Popen([sys.executable, "-c", ECHO], stdout=subprocess.PIPE, text=True)
+    try:
+        port = int(echo.stdout.readline())
+        client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        payload = bytes(64)  # about a DCP data PDU with three reals
+        trips = []
+        for _ in range(count + 100):
+            t0 = time.perf_counter()
+            client.sendto(payload, ("127.0.0.1", port))
+            client.recv(2048)
+            trips.append(time.perf_counter() - t0)
+        echo_ms = np.percentile(np.array(trips[100:]) * 1e3, [50, 99])
+    finally:
+        echo.kill()
+    served = ServedController()
+    try:
+        report = run(served.address, 1000.0, 1.0, 0.1, "nrt")  # as fast as it goes: 1000 steps
+    finally:
+        served.stop()
+    served_ms = report["links"]["Controller"]["round_trip_ms"]
+    print(f"  bare Python UDP echo: {echo_ms[0] * 1e3:.0f} / {echo_ms[1] * 1e3:.0f} us; served FourierHoming, one NRT "
+          f"step: {served_ms['p50'] * 1e3:.0f} / {served_ms['p99'] * 1e3:.0f} us; ratio at p50 "
+          f"{served_ms['p50'] / echo_ms[0]:.1f}x (target 2x)", flush=True)
 
 
 def faster_than_real_time():

@@ -10,6 +10,7 @@ falls behind wall time by the skipped periods, which are counted)."""
 
 import math
 import time
+from array import array
 
 import numpy as np
 
@@ -27,7 +28,7 @@ class Pacer:
         self.factor, self.period, self.catch_up = factor, step_size / factor, catch_up
         self.start = None
         self.skipped = 0  # whole periods the schedule moved on by (skip)
-        self.lateness = []
+        self.lateness = array("d")  # s, each step's start after its target (8 bytes a step)
 
     def real_time_start(self, margin):
         """The whole Unix second at least `margin` s from now when the run's real-time DCP slaves
@@ -63,7 +64,7 @@ class Pacer:
         """Real-time factor reached over the run, step-start lateness (ms), overruns (steps that
         began more than a period late) and the periods skipped."""
         wall = self.target(steps - 1) + self.lateness[-1] - self.start if steps > 1 else 0.0
-        late = np.array(self.lateness) * 1e3
+        late = np.frombuffer(self.lateness, dtype=float) * 1e3
         return {"real_time_factor_target": self.factor,
                 "real_time_factor": (steps - 1) * self.period * self.factor / wall if wall > 0 else None,
                 "lateness_ms": {"p50": float(np.percentile(late, 50)), "p99": float(np.percentile(late, 99)),

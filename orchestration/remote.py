@@ -34,6 +34,7 @@ request leaves the slave where it was: the next STC_do_step makes up the steps i
 
 import heapq
 import time
+from array import array
 from datetime import datetime, timezone
 from typing import NamedTuple
 
@@ -101,6 +102,7 @@ class RemoteInstance:
         self.transitions = []
         self.max_lost, self.max_failsafe_steps = max_lost, max_failsafe_steps
         self.misses = []  # one record per step without a fresh answer
+        self.round_trips = array("d")  # NRT: s from each request to its answer (8 bytes a step)
         self.status = dict.fromkeys(LINK_COLUMNS, 0)
         self.probed_at, self.probe_every = 0.0, PROBE
 
@@ -153,6 +155,8 @@ class RemoteInstance:
             status = {"received": int(answer is not None), "dropped": int(dropped), "late": self.stats["late"] - late,
                       "held": 0, "failsafe": 0}
             if answer is not None:
+                if self.op_mode == OpMode.NRT:  # request to answer: a round trip of the protocol
+                    self.round_trips.append(time.monotonic() - self.sent_at)
                 self.stats["received"] += 1
                 if self.state != "live":
                     self._transition("recovered", t)
@@ -346,8 +350,10 @@ class RemoteInstance:
 
     def report(self):
         lost = self.requests + 1 - self.stats["received"]  # requests (the start included) never answered in time
+        trips = np.frombuffer(self.round_trips, dtype=float) * 1e3
+        round_trip = {q: float(np.percentile(trips, int(q[1:]))) for q in ("p50", "p99")} if trips.size else None
         return {**self.stats, **{f"slave_{k}": v for k, v in self.session.stats.items()}, "lost": lost,
-                "misses": len(self.misses), "transitions": self.transitions}
+                "misses": len(self.misses), "transitions": self.transitions, "round_trip_ms": round_trip}
 
 
 def _url(address):

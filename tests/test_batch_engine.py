@@ -8,7 +8,8 @@ from seacosim.orchestration.homing.batch import BLOCK, simulate_batch
 from seacosim.orchestration.homing.closed_loop import HomingSetup, make_simulator
 from seacosim.orchestration.homing.laws import LAWS, law_coefficients
 from seacosim.orchestration.homing.runs import simulate_one
-from seacosim.fmus.medusa_plant.model import MedusaParams
+from seacosim.conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions
 from seacosim.fmus.thruster_power.model import PowerParams
 
 RUNS = [("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95)]
@@ -31,6 +32,21 @@ def test_batch_equals_reference_path(law, lam, chi0w):
     for ic, row in zip(ics[checked], batch[checked]):
         reference, _ = simulate_one(law, ic, coeffs, record=False)
         assert row[:2] == pytest.approx(reference[:2], rel=1e-9)
+        assert tuple(row[2:]) == reference[2:]
+
+
+@pytest.mark.parametrize("failed, fault_time", [(FAILED_NONE, 0.0), (FAILED_STARBOARD, 0.0), (FAILED_PORT, 50.0),
+                                               (FAILED_STARBOARD, 30.05)])
+def test_batch_equals_reference_path_whichever_thruster_fails_and_when(failed, fault_time, chi0w):
+    """The kernel costs each sample with the thrusters working at its time as constants (one
+    loop each): before and after a fault mid-run, and with none, it gives the reference path's costs."""
+    setup = HomingSetup(n_steps=1200, conditions=PlantConditions(failed_thruster=failed, fault_time=fault_time))
+    coeffs = law_coefficients("fourier", 0.05)
+    ics = np.vstack([chi0w, random_ics(3, seed=2)])
+    batch = simulate_batch("fourier", ics, coeffs, setup=setup)
+    for ic, row in zip(ics, batch):
+        reference, _ = simulate_one("fourier", ic, coeffs, setup=setup, record=False)
+        assert row[:2] == pytest.approx(reference[:2], rel=1e-12)
         assert tuple(row[2:]) == reference[2:]
 
 

@@ -62,6 +62,13 @@ def thruster_alive(failed_thruster, side, fault_time, t):
 
 
 @jitable
+def thrusters_working(failed_thruster, fault_time, t):
+    """(portside, starboard): thruster_alive of each at time t."""
+    return (thruster_alive(failed_thruster, FAILED_PORT, fault_time, t),
+            thruster_alive(failed_thruster, FAILED_STARBOARD, fault_time, t))
+
+
+@jitable
 def derivatives(x, y, psi, u, v, r, F, tau, current_x, current_y, p):
     """chi_dot = f(chi, F, tau): kinematics eqs. 1-3 and dynamics eqs. 8-13.
 

@@ -11,13 +11,14 @@ waits on latency. Stepping BLOCK trajectories side by side within each time step
 core independent work to overlap; the threads (prange) take whole blocks.
 """
 
+import warnings
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from seacosim.conventions import saturate
-from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step
+from seacosim.fmus.medusa_plant.model import MedusaParams, PlantConditions, step, thrusters_working
 from seacosim.fmus.thruster_power.model import PowerParams, blade_angle_terms, vehicle_power
 from seacosim.jit import cached_kernel_module, numba_enabled, source_files
 from seacosim.orchestration.homing.closed_loop import HomingSetup, make_loop_stages, validate_initial_state, validate_setup
@@ -51,10 +52,15 @@ def compiled_kernel(law_name, substeps):
     length inside and LLVM can vectorise them across trajectories.
     """
     law, n_coeffs = LAWS[law_name]
+    # numba prunes vehicle_power's `if` on the constants account_block is given, and a pedantic
+    # check of its own then warns of a variable out of scope: nothing for a user to do
+    warnings.filterwarnings("ignore", category=numba.core.errors.NumbaIRAssumptionWarning,
+                            module=r".*seacosim_kernel_batch_")  # the copied kernel file
     jit = numba.njit(error_model="numpy", inline="always")
     control, account, advance = make_loop_stages(law, jit)
     namespace = dict(
-        numba=numba, np=np, HomingSetup=HomingSetup, PlantConditions=PlantConditions, blade_angle_terms=blade_angle_terms, BLOCK=BLOCK,
+        numba=numba, np=np, HomingSetup=HomingSetup, PlantConditions=PlantConditions, blade_angle_terms=blade_angle_terms,
+        thrusters_working=thrusters_working, BLOCK=BLOCK,
         STATE=STATE, OLD=OLD, COSTS=COSTS, COMMANDS=COMMANDS, COEFFS=COEFFS,
         control=control, account=account, advance=advance, n_coeffs=n_coeffs, substeps=substeps,
         coeffs_of=_row_getter(COEFFS, n_coeffs), state_of=_row_getter(STATE, 6),

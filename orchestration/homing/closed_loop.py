@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from seacosim.conventions import FAILED_NONE, FAILED_PORT, FAILED_STARBOARD
-from seacosim.fmus.medusa_plant.model import PlantConditions, applied_commands, step, thruster_alive
+from seacosim.fmus.medusa_plant.model import PlantConditions, applied_commands, step, thrusters_working
 from seacosim.fmus.thruster_power.model import blade_angle_terms, vehicle_power
 
 # columns of a recorded trajectory
@@ -85,9 +85,10 @@ def make_loop_stages(law, jit=identity):
     """The three stages of one sampling period t_i -> t_{i+1}: (control, account, advance).
 
     control(state, coeffs, setup, plant) -> (a_port, a_starboard), the law (eq. 26 or 36);
-    account(i, state, costs, a_port, a_starboard, setup, plant, power, angles) -> (costs, signals)
+    account(i, state, costs, a_port, a_starboard, working, setup, plant, power, angles) -> (costs, signals)
         adds sample i to the costs (eqs. 20-21, only for i < n) and to the reach bookkeeping
-        (also sample n); signals = (a_p, a_s, P) as applied;
+        (also sample n); signals = (a_p, a_s, P) as applied; `working` is thrusters_working at
+        t_i (an argument, so that the batch engine can give it as constants: see its kernel);
     advance(i, state, a_port, a_starboard, setup, plant) -> state at t_{i+1} (eq. 18).
     `law(x, y, psi, coeffs, x_r, y_r, a_min, a_max, failed_thruster) -> (a_port, a_starboard)`.
     costs = (J_ISE, J_E, i_first, i_out): i_first is the first sample index inside R_f
@@ -101,7 +102,7 @@ def make_loop_stages(law, jit=identity):
         return law(x, y, psi, coeffs, setup.x_r, setup.y_r, plant.a_min, plant.a_max, setup.conditions.failed_thruster)
 
     @jit
-    def account(i, state, costs, a_port, a_stbd, setup, plant, power, angles):
+    def account(i, state, costs, a_port, a_stbd, working, setup, plant, power, angles):
         x, y, psi, u, v, r = state
         J_ISE, J_E, i_first, i_out = costs
         t = i * setup.dT
@@ -113,16 +114,7 @@ def make_loop_stages(law, jit=identity):
         i_out = i_out + (d2 >= R_f2) * (i - i_out)
         failed, fault_time = setup.conditions.failed_thruster, setup.conditions.fault_time
         a_p, a_s = applied_commands(a_port, a_stbd, failed, fault_time, t, plant)
-        P = vehicle_power(
-            a_p,
-            a_s,
-            u,
-            r,
-            thruster_alive(failed, FAILED_PORT, fault_time, t),
-            thruster_alive(failed, FAILED_STARBOARD, fault_time, t),
-            power,
-            angles,
-        )
+        P = vehicle_power(a_p, a_s, u, r, working[0], working[1], power, angles)
         counts = i < setup.n_steps
         J_ISE = J_ISE + counts * d2 * setup.dT  # eq. 20
         J_E = J_E + counts * P * setup.dT  # eq. 21
@@ -143,7 +135,9 @@ def make_loop_step(law, jit=identity):
     @jit
     def loop_step(i, state, costs, coeffs, setup, plant, power, angles):
         a_port, a_stbd = control(state, coeffs, setup, plant)
-        costs, signals = account(i, state, costs, a_port, a_stbd, setup, plant, power, angles)
+        conditions = setup.conditions
+        working = thrusters_working(conditions.failed_thruster, conditions.fault_time, i * setup.dT)
+        costs, signals = account(i, state, costs, a_port, a_stbd, working, setup, plant, power, angles)
         return advance(i, state, a_port, a_stbd, setup, plant), costs, signals
 
     return loop_step
