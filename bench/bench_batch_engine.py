@@ -5,6 +5,7 @@ measured side by side in one run. The three run the same function (closed_loop.m
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -55,9 +56,13 @@ def batch_rate():
 
 
 def batch_rate_without_svml():
-    """The same engine in a fresh process with numba's SVML switched off."""
-    env = dict(os.environ, NUMBA_DISABLE_INTEL_SVML="1")
-    done = subprocess.run([sys.executable, __file__, "--batch-only"], env=env, capture_output=True, text=True, check=True)
+    """The same engine in a fresh process with numba's SVML switched off, compiled afresh into a
+    cache of its own: numba's cache key does not hold the SVML setting, so the shared cache
+    would hand it the kernel compiled with SVML."""
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_DISABLE_INTEL_SVML="1", XDG_CACHE_HOME=cache, NUMBA_CACHE_DIR=cache)
+        done = subprocess.run([sys.executable, __file__, "--batch-only"], env=env, capture_output=True, text=True,
+                              check=True)
     return float(done.stdout)
 
 

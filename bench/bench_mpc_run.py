@@ -1,6 +1,7 @@
 """`seacosim run medusa_mpc` against what its plans cost: the co-simulation's wall time over
 (number of plans x median plan time + the Fourier system's run time), side by side in one run,
-each run a fresh process with a warm numba cache (issue target: within 1.5x). The plan times
+each run a fresh process with a warm numba cache, and over the plans' summed cost (issue 24's
+target: at most 1.2x). The plan times
 are those of the same closed loop from chi0w, all 160 plans, stepped in one process."""
 
 import subprocess
@@ -47,7 +48,8 @@ def main(fmus=Path("build/fmus")):
     budget = plans * median + fourier
     print(f"run medusa_mpc for {STOP_TIME:g} s: {mpc:.1f} s; {plans} plans x {median:.3f} s median (plans of the same "
           f"closed loop, in one process: {sum(times):.1f} s in all, {times[0]:.3f} - {times[-1]:.3f} s each) + the "
-          f"Fourier system's run {fourier:.1f} s = {budget:.1f} s; ratio {mpc / budget:.2f} (target 1.5)")
+          f"Fourier system's run {fourier:.1f} s = {budget:.1f} s; ratio {mpc / budget:.2f}; to the plans' summed cost "
+          f"{mpc / sum(times):.2f}x (target 1.2x) and a plan's median {median:.3f} s (target 0.2 s)")
 
 
 if __name__ == "__main__":
