@@ -6,6 +6,7 @@ systems of `TWINS` are shipped in FMI 3.0 too, as `<name>_fmi3`: generated from 
 folder (every source under resources/fmi3/, the same parameter sets), not kept as a copy."""
 
 import atexit
+import difflib
 import functools
 import re
 import shutil
@@ -13,6 +14,7 @@ import tempfile
 from pathlib import Path
 
 from seacosim.fmu_folders import FMI3_SOURCES
+from seacosim.orchestration.system import SystemFileError
 
 FOLDER = Path(__file__).parent / "systems"
 TWINS = ("medusa_fourier", "tortuga_steered")
@@ -51,8 +53,13 @@ def __getattr__(name):
 
 
 def resolve_system(name_or_path):
-    """A shipped system's folder for its name; any other argument as a path."""
+    """A shipped system's folder for its name; any other argument as a path. SystemFileError
+    for a name that is neither, naming the shipped systems and the nearest of them."""
     path = Path(name_or_path)
-    if not path.exists() and str(name_or_path) in shipped():
+    if path.exists():
+        return path
+    if str(name_or_path) in shipped():
         return shipped()[str(name_or_path)]
-    return path
+    near = difflib.get_close_matches(str(name_or_path), shipped(), n=1)
+    raise SystemFileError(f"system file not found: {name_or_path}" + (f" (did you mean {near[0]}?)" if near else "")
+                          + f"; the shipped systems are {', '.join(shipped())}")

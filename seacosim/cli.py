@@ -6,6 +6,7 @@ import math
 import os
 import re
 import sys
+from importlib import metadata
 from pathlib import Path
 
 from seacosim.controllers.fourier_homing.coefficients import TABLE_B8
@@ -640,13 +641,31 @@ def _add_serve(sub):
     srv.set_defaults(func=cmd_serve)
 
 
+def cmd_info(args):
+    from seacosim.orchestration.info import info, text
+
+    described = info(args.target, args.fmus)
+    print(json.dumps(described) if args.json else text(described))
+    return 0
+
+
+def _add_info(sub):
+    inf = sub.add_parser("info", help="the ports, parameters (unit, range, default) and default experiment of an "
+                                      "FMU or a system")
+    inf.add_argument("target", help="an .fmu, a system file or folder, or the name of a shipped system")
+    inf.add_argument("--json", action="store_true", help="print one JSON object")
+    inf.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
+    inf.set_defaults(func=cmd_info)
+
+
 # each adds its subcommand, in the order `seacosim --help` lists them
 COMMANDS = (_add_simulate, _add_demo, _add_lut, _add_tortuga_identify, _add_optimise, _add_sweep, _add_compare_mpc,
-            _add_build, _add_validate, _add_run, _add_hil, _add_serve)
+            _add_build, _add_validate, _add_info, _add_run, _add_hil, _add_serve)
 
 
 def build_parser():
     parser = _Parser(prog="seacosim", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"seacosim {metadata.version('seacosim')}")
     sub = parser.add_subparsers(dest="command", required=True)
     for add in COMMANDS:
         add(sub)
