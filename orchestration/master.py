@@ -134,8 +134,10 @@ def step_count(name, start, stop, h):
     for what, value in (("start time", start), ("stop time", stop), ("step size", h)):
         if not math.isfinite(value):
             raise SystemFileError(f"{what} {value} is not finite")
-    if not h > 0 or not stop > start:
-        raise SystemFileError(f"step size {h} must be > 0 and stop time {stop} after start time {start}")
+    if not h > 0:
+        raise SystemFileError(f"step size {h} must be > 0")
+    if not stop > start:
+        raise SystemFileError(f"stop time {stop} must be after start time {start}")
     steps = (stop - start) / h
     if not steps <= MAX_STEPS:  # inf too
         raise SystemFileError(f"the run from {start:g} to {stop:g} s in steps of {h:g} s has {steps:.3g} steps, "

@@ -275,3 +275,15 @@ def test_the_step_calls_of_fmi2_fmus_go_to_their_library_and_give_what_fmpy_give
                 calls.do_step(0.0, -0.1)  # a negative step size: refused by the FMU
         finally:
             plant.free()
+
+
+@pytest.mark.parametrize(("argv", "message", "not_named"), [
+    (["--stop-time", "-5"], "stop time -5.0 must be after start time 0.0", "step size"),
+    (["--step-size", "-0.1"], "step size -0.1 must be > 0", "stop time"),
+])
+def test_a_bad_run_length_names_exactly_the_wrong_item(argv, message, not_named, fmu_dir, capsys):
+    from seacosim.cli import main
+
+    assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), *argv]) == 2
+    error = capsys.readouterr().err
+    assert message in error and not_named not in error
