@@ -388,11 +388,16 @@ def _evaluation(args):
     return lambda run: tortuga_results.evaluate(run, args.plot) or homing_results.evaluate(run, args.plot, args.R_f)
 
 
+ZERO = 1e-12  # a printed metric smaller than this in magnitude is 0 at the precision it has
+
+
 def _print_metrics(result):
     for event in result.pop("events", []):
         print(f"  event at t = {event['time']:g} s: {event['action']} {event['component']}.{event['variable']}"
               + ("" if event["value"] is None else f" = {event['value']:g}"))
     for key, value in result.items():
+        if isinstance(value, float) and abs(value) < ZERO:  # rounding's residue (a gain of -8.9e-16) reads 0
+            value = 0.0
         print(f"  {key:8s} {'never' if value is None and key.startswith('t_') else value}")
 
 

@@ -287,3 +287,11 @@ def test_a_bad_run_length_names_exactly_the_wrong_item(argv, message, not_named,
     assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), *argv]) == 2
     error = capsys.readouterr().err
     assert message in error and not_named not in error
+
+
+def test_a_metric_that_is_zero_but_for_rounding_prints_as_zero(capsys):
+    from seacosim.cli import _print_metrics
+
+    _print_metrics({"gain_over_vectored": -8.881784197001252e-16, "J_ISE": 5100577.123456789, "t_first": None})
+    printed = capsys.readouterr().out.splitlines()
+    assert printed == ["  gain_over_vectored 0.0", "  J_ISE    5100577.123456789", "  t_first  never"]
