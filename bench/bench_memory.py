@@ -1,8 +1,8 @@
 """Memory of `seacosim run medusa_fourier` against the length of the run: the process's
 resident memory when the command has finished (its results written), for 1e3, 1e4, 1e5 and
-2e5 steps, each a fresh process, side by side in one run. Growth is taken from 1e4 steps on: the
-result CSV holds up to a second of rows before it writes them (`observers.FLUSH_SECONDS`),
-about 1.5 MB that a run shorter than a second never fills. Anonymous memory (the heap: what a run
+2e5 steps, each a fresh process, side by side in one run. Growth is taken from 1e4 steps on:
+what the process settles to (allocator pools, the result CSV's pending rows, at most
+`observers.FLUSH_CHARACTERS` of text) is reached by then. Anonymous memory (the heap: what a run
 would grow) and file-backed memory (the row spool's map, `observers.RowSpool`, paged in as the
 summary reads it, and dropped by the OS under pressure) are told apart (/proc/self/status).
 The peak (VmHWM) counts the spool's pages while the summary reads them. Issue target:

@@ -17,6 +17,7 @@ import numpy as np
 from seacosim.orchestration.instance import RunError
 
 FLUSH_SECONDS = 1.0  # a result CSV is on disk at most this much wall time behind the run
+FLUSH_CHARACTERS = 1 << 16  # and holds at most this much text: memory bounded however fast the run
 
 
 class FiniteValues:
@@ -89,8 +90,9 @@ class ResultCsv:
 
 class ResultFile:
     """A result CSV written in whole rows: rows collect in `pending` and go to disk in one write
-    at least every FLUSH_SECONDS of wall time and when the file is closed (also on an exception,
-    Ctrl-C or SIGTERM), so the file always ends on a complete row."""
+    at least every FLUSH_SECONDS of wall time or FLUSH_CHARACTERS of text, whichever comes first,
+    and when the file is closed (also on an exception, Ctrl-C or SIGTERM), so the file always
+    ends on a complete row."""
 
     def __init__(self, path):
         self.path = path
@@ -108,7 +110,7 @@ class ResultFile:
         self.last = time.monotonic()
 
     def flush_if_due(self):
-        if time.monotonic() - self.last >= FLUSH_SECONDS:
+        if self.pending.tell() >= FLUSH_CHARACTERS or time.monotonic() - self.last >= FLUSH_SECONDS:
             self.flush()
 
     def flush(self):
