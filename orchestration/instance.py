@@ -19,7 +19,8 @@ STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pendi
 
 class RunError(RuntimeError):
     def __init__(self, component, time, status, log):
-        detail = "; ".join(log[-3:]) if log else "no message"
+        said = [line for line in log if not line.startswith("[OK]")]  # what went wrong, not the start-up report
+        detail = "; ".join(said[-3:]) if said else "no message"
         super().__init__(f"FMU {component} failed at t = {time:g} s with status {STATUS.get(status, status)}: {detail}")
         self.component, self.time, self.status = component, time, status
 

@@ -111,19 +111,21 @@ def check_initialisation(system):
         inst = Instance(component)
         try:
             _initialise(inst, component, system.start_time, system.stop_time)
-            errors = [line for line in inst.log if line.startswith("[Error]")]
-            if errors:
-                raise RunError(component.name, system.start_time, 3, errors)
         finally:
             inst.free()
 
 
 def _initialise(inst, component, start, stop):
+    """Set up and initialise with the system's parameters; RunError with the errors the FMU
+    logged (a value it refused), before any step, rather than at the first step it refuses."""
     call(inst, start, inst.fmu.setupExperiment, startTime=start, stopTime=stop)
     call(inst, start, inst.fmu.enterInitializationMode)
     if component.parameters:
         call(inst, start, inst.set, list(component.parameters), list(component.parameters.values()))
     call(inst, start, inst.fmu.exitInitializationMode)
+    errors = [line for line in getattr(inst, "log", ()) if line.startswith("[Error]")]
+    if errors:
+        raise RunError(component.name, start, 3, errors)
 
 
 def step_count(name, start, stop, h):

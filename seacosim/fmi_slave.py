@@ -198,6 +198,7 @@ class CheckedSlave:
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.invalid = {}  # port name -> reason, while an unusable value is pending
+        self.assigned = set()  # the ports a host has set: the others hold their start values
         self.warned = []
         self.mode = INSTANTIATED
         self.time = 0.0  # the communication point: the start time, then the end of the last step
@@ -262,6 +263,7 @@ class CheckedSlave:
             self.invalid.pop(port.name, None)
             setattr(self, port.name, value)
             self._changed(port.name)
+            self.assigned.add(port.name)
 
     def _changed(self, name=None):
         """Forget what was computed from port `name` (None: from anything)."""

@@ -295,3 +295,16 @@ def test_a_metric_that_is_zero_but_for_rounding_prints_as_zero(capsys):
     _print_metrics({"gain_over_vectored": -8.881784197001252e-16, "J_ISE": 5100577.123456789, "t_first": None})
     printed = capsys.readouterr().out.splitlines()
     assert printed == ["  gain_over_vectored 0.0", "  J_ISE    5100577.123456789", "  t_first  never"]
+
+
+def test_a_refused_parameter_ends_the_run_before_its_first_step_saying_it_once(fmu_dir, capsys):
+    """lambda 0.33 has no row in Table B.8: the FMU logs it as it takes the value, and the run
+    ends there (as validate does), not at the first step the FMU refuses for it, and the error
+    line says it once, without the interpreter report of the FMU's start."""
+    from seacosim.cli import main
+
+    assert main(["run", "medusa_fourier", "--fmus", str(fmu_dir), "--set", "Controller.lambda=0.33"]) == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith("seacosim run: error: FMU Controller failed at t = 0 s")
+    assert error.count("lambda 0.33 has no row") == 1
+    assert "[OK]" not in error and "doStep at t =" not in error

@@ -205,3 +205,17 @@ def test_component_readme_ports_table_is_the_fmus(name, fmus):
         f"{name}: README ports table is stale (python -m seacosim.port_tables)"
     for variable in read_model_description(str(fmus[name])).modelVariables:
         assert f"| `{variable.name}` |" in text, f"{name} README lacks {variable.name}"
+
+
+@pytest.mark.parametrize(("parameters", "warned"), [({}, True), ({"failed_thruster": 1}, False),
+                                                    ({"failed_thruster": 0}, False)])
+def test_the_plant_says_when_it_starts_with_a_thruster_failed_by_default(parameters, warned, fmus):
+    """The start value failed_thruster = 1 (the paper's case) makes a_starboard do nothing: a host
+    that never set it is told so at initialisation, once; one that chose it is not."""
+    plant = instance(fmus["MedusaPlant"], "default_plant", parameters)
+    try:
+        said = [line for line in plant.log if "failed_thruster keeps its start value 1" in line]
+        assert len(said) == int(warned)
+        assert all(line.startswith("[Warning]") and "a_starboard has no effect" in line for line in said)
+    finally:
+        plant.free()

@@ -29,6 +29,10 @@ class MedusaPlant(CheckedSlave):
     ) + parameter_ports(MedusaParams)
 
     def initialize(self):
+        if "failed_thruster" not in self.assigned and self.failed_thruster == FAILED_STARBOARD:
+            self.warn("failed_thruster keeps its start value 1, the paper's case: the starboard thruster is failed "
+                      f"from t = {self.fault_time:g} s and a_starboard has no effect; set failed_thruster = 0 for two "
+                      "working thrusters")
         self.x, self.y, self.psi = self.x0, self.y0, self.psi0
         self.u, self.v, self.r = self.u0, self.v0, self.r0
         if self.a_min > self.a_max:
