@@ -172,7 +172,7 @@ def compiled_files(name, *, level=ahead_of_time.DEFAULT_LEVEL, cache=None):
 
 
 def native_binary(fmi=2):
-    """The compiled FMI library of version `fmi` (built with the package: pyproject's ext-modules)."""
+    """The compiled FMI library of version `fmi` (built with the package: setup.py's ext_modules)."""
     spec = importlib.util.find_spec(f"seacosim._fmi{fmi}_python")
     if spec is None or not spec.origin:
         raise RuntimeError("seacosim's FMI library is not built; reinstall seacosim (pip install .)")
