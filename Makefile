@@ -23,10 +23,12 @@ fmus: $(STAMP)
 TEST_ENV := SEACOSIM_COMPILED_CACHE=$(CURDIR)/build/fmus/.compiled
 
 test: $(STAMP)
+	@echo "the whole suite: about 14 min on 2 cores (make test-fast: about 3 min)"
 	$(TEST_ENV) $(BIN)/python -m pytest -q --durations=5
 
 # every module, the slow tests left out (README: Two commands)
 test-fast: $(STAMP)
+	@echo "every module but the slow tests: about 3 min on 2 cores"
 	$(TEST_ENV) $(BIN)/python -m pytest -q -m "not slow" --durations=5
 
 bench: fmus
