@@ -105,8 +105,7 @@ def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, outpu
 def check_initialisation(system):
     """What a run does before its first step and nothing more, for `validate`: each component
     instantiated and initialised with the system's parameters, then freed; RunError naming the
-    FMU that refuses them (a lambda without a row in the coefficient table, say: the FMU logs
-    the error when the value is set, and refuses the run's first step)."""
+    FMU that refuses them (`_initialise`: a lambda without a row in the coefficient table, say)."""
     for component in system.components.values():
         inst = Instance(component)
         try:

@@ -13,6 +13,8 @@ from ctypes import CFUNCTYPE, POINTER, c_double, c_int, c_size_t, c_uint, c_void
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
+from seacosim.orchestration.system import value_type
+
 WARNING = 1  # fmi2Warning: the last status that is not a failure
 
 _GET_SET = CFUNCTYPE(c_int, c_void_p, POINTER(c_uint), c_size_t, POINTER(c_double))
@@ -22,11 +24,8 @@ _DO_STEP = CFUNCTYPE(c_int, c_void_p, c_double, c_double, c_int)
 def step_calls(instance, input_names):
     """The step's calls of `instance` (`instance.Instance` or `remote.RemoteInstance`) with
     `input_names` as the inputs it is given, in that order."""
-    fmu = getattr(instance, "fmu", None)
-    kinds = getattr(instance, "_kinds", {})
-    reals = all(kinds.get(v.name) == "Real" for v in instance.outputs) and all(
-        kinds.get(name) == "Real" for name in input_names)
-    if type(fmu) is FMU2Slave and reals:
+    if type(getattr(instance, "fmu", None)) is FMU2Slave and all(
+            value_type(instance.variables[name]) == "Real" for name in [*(v.name for v in instance.outputs), *input_names]):
         return DirectCalls(instance, input_names)
     return InstanceCalls(instance, input_names)
 

@@ -456,10 +456,13 @@ class CheckedSlave:
             raise CallError(f"doStep refused: time {t} and step size {h} must be finite numbers")
         if not h > 0:
             raise CallError(f"doStep at t = {t} refused: step size {h} must be > 0")
-        # a master's t = t0 + i h may differ from our sum of steps by rounding
-        if t < self.time - 1e-9 * max(1.0, abs(self.time)):
+        if t < self.time - self._rounding():
             raise CallError(f"doStep at t = {t} refused: time cannot go backwards, the last step ended at "
                             f"t = {self.time} (restore an earlier FMU state to go back)")
+
+    def _rounding(self):
+        """How far a master's t = t0 + i h may lie from our sum of steps and still be our time."""
+        return 1e-9 * max(1.0, abs(self.time))
 
     def do_step(self, current_time, step_size):
         self._check_step(current_time, step_size)
@@ -479,7 +482,7 @@ class CheckedSlave:
                 if self.sampled:  # it keeps here its plan at t, made with the inputs of t
                     # the plan the reads at this point made: at our time where the master's t
                     # differs from it only by rounding (20.000000000000004 for 20.0: a second solve)
-                    if abs(current_time - self.time) > 1e-9 * max(1.0, abs(self.time)):
+                    if abs(current_time - self.time) > self._rounding():
                         self.time = current_time
                     values = self._evaluate(self._outputs)
                     for name, value in self._plan().items():
