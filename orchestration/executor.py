@@ -10,6 +10,8 @@ import multiprocessing
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import contextmanager
 
+from seacosim.progress import bar
+
 
 @contextmanager
 def executor(scheduler=None, workers=None):
@@ -26,15 +28,14 @@ def executor(scheduler=None, workers=None):
             yield pool
 
 
-def sweep(fn, points, pool, progress=None):
-    """{point: fn(point)} for every point, each exactly once, whatever order they finish in."""
+def sweep(fn, points, pool, desc=None):
+    """{point: fn(point)} for every point, each exactly once, whatever order they finish in; with
+    `desc`, a progress bar of that name over the points (`progress.bar`)."""
     futures = {pool.submit(fn, point): point for point in points}
     results = {}
-    for future in as_completed(futures):
+    for future in bar(as_completed(futures), show=desc is not None, total=len(futures), desc=desc, unit="point"):
         point = futures[future]
         if point in results:
             raise RuntimeError(f"sweep point {point!r} came back twice")
         results[point] = future.result()
-        if progress:
-            progress(f"{len(results)}/{len(futures)} points")
     return results

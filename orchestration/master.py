@@ -17,7 +17,7 @@ from seacosim.conventions import MAX_STEPS
 from seacosim.interrupts import check as check_interrupts, deferred
 from seacosim.orchestration.algorithms import GAUSS_SEIDEL, algorithm as make_algorithm
 from seacosim.orchestration.instance import Instance, RunError, call
-from seacosim.orchestration.observers import FiniteValues, ResultCsv, RowSpool
+from seacosim.orchestration.observers import FiniteValues, ResultCsv, RowSpool, SimulatedTime
 from seacosim.orchestration.step_calls import step_calls
 from seacosim.orchestration.system import SystemFileError
 from seacosim.orchestration.units import IDENTITY
@@ -44,7 +44,7 @@ def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, outpu
     input_names = {name: [c.input for c in links] for name, links in inputs_of.items()}
     instances, outputs = {}, {}
     spool = RowSpool()
-    told = [FiniteValues(instances), spool]
+    told = [FiniteValues(instances), spool, SimulatedTime(system.name, start, start + n_steps * h)]
     try:
         if output is not None:
             told.append(ResultCsv(output))

@@ -2,7 +2,8 @@
 observer's `start(columns)` once the instances exist, `step(t, row)` at every point, in the
 order given, and `close()` at the end, also after a failure. A row is refused (RunError) by
 `FiniteValues` before any later observer records it, so no result reads as a number it is not;
-`RowSpool` keeps the rows, `ResultCsv` writes them as they come."""
+`RowSpool` keeps the rows, `ResultCsv` writes them as they come, `SimulatedTime` shows how far
+the run has come on a terminal."""
 
 import csv
 import fcntl
@@ -14,6 +15,7 @@ from array import array
 
 import numpy as np
 
+from seacosim import progress
 from seacosim.orchestration.instance import RunError
 
 FLUSH_SECONDS = 1.0  # a result CSV is on disk at most this much wall time behind the run
@@ -40,6 +42,26 @@ class FiniteValues:
 
     def close(self):
         pass
+
+
+class SimulatedTime:
+    """A progress bar over the run's simulated time, on a terminal only (`progress.bar`)."""
+
+    def __init__(self, name, start, stop):
+        self.name, self.begin, self.length = name, start, stop - start
+        self.bar = None  # from the start: the instances may fail before it
+
+    def start(self, columns):
+        self.bar = progress.bar(total=self.length, desc=f"co-simulating {self.name}",
+                                bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.1f} of {total:g} s simulated "
+                                           "[{elapsed}<{remaining}]")
+
+    def step(self, t, row):
+        self.bar.update(t - self.begin - self.bar.n)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
 
 
 class RowSpool:

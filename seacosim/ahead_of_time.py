@@ -21,7 +21,7 @@ import tempfile
 import warnings
 from pathlib import Path
 
-from seacosim import fmu_runtime
+from seacosim import fmu_runtime, jit
 
 FOLDER = "compiled"  # in the bundle, beside this module
 _V2 = ("cx16", "lahf_lm", "popcnt", "sse4_1", "sse4_2", "ssse3")
@@ -30,6 +30,7 @@ _V3 = _V2 + ("avx", "avx2", "bmi1", "bmi2", "f16c", "fma", "abm", "movbe", "xsav
 LEVELS = {"x86-64": (), "x86-64-v2": _V2, "x86-64-v3": _V3,
           "x86-64-v4": _V3 + ("avx512f", "avx512bw", "avx512cd", "avx512dq", "avx512vl")}
 DEFAULT_LEVEL = "x86-64-v3"
+TYPICAL_S = 120  # a kernel's compile, on a 2-core machine, until one on this machine took its own time
 
 
 def cpu_flags(cpuinfo="/proc/cpuinfo"):
@@ -110,7 +111,8 @@ def _compile(tag, exports, level, description):
         cc.verbose = False
         for name, (function, signature) in exports.items():
             cc.export(name, signature)(function)
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), jit.compiling(f"the {description['what']} ahead of time for {level}",
+                                                      TYPICAL_S):
             warnings.simplefilter("ignore")
             cc.compile()
         suffix = description["ext_suffix"]

@@ -10,7 +10,7 @@ from importlib import metadata
 from pathlib import Path
 
 from seacosim.controllers.fourier_homing.coefficients import TABLE_B8
-from seacosim import interrupts
+from seacosim import interrupts, progress
 from seacosim.outputs import PLOT_SUFFIXES, output_path
 from seacosim.parameters import checked
 from seacosim.conventions import FAILED_PORT, FAILED_STARBOARD, MAX_STEPS, MAX_SUBSTEPS
@@ -255,7 +255,7 @@ def _optimise_all(args):
                              seed_b8=args.seed_theta == "b8", output=args.output)
         for lam, (_, J, generations) in sorted(results.items()):
             print(f"lambda {lam!r}: J_max {J:.6g} after {generations} generations")
-        rows = lambda_sweep(args.output, lambda fn, points: sweep(fn, points, pool))
+        rows = lambda_sweep(args.output, lambda fn, points: sweep(fn, points, pool, "lambda sweep"))
     folder = write_sweep(rows, args.sweep_output, args.output)
     print(f"wrote {len(results)} rows to {args.output} and the sweep to {folder}")
     return 0
@@ -266,7 +266,7 @@ def cmd_sweep(args):
     from seacosim.orchestration.homing.sweep import lambda_sweep, write_sweep
 
     with executor(args.scheduler) as pool:
-        rows = lambda_sweep(args.table, lambda fn, points: sweep(fn, points, pool))
+        rows = lambda_sweep(args.table, lambda fn, points: sweep(fn, points, pool, "lambda sweep"))
     folder = write_sweep(rows, args.output, args.table)
     print(f"{'lambda':>6s} {'J_ISE std':>10s} {'J_E std':>8s} {'J_Tot std':>10s} {'IF_ISE':>7s} {'IF_E':>6s} {'IF_Tot':>7s}")
     for r in rows:
@@ -690,6 +690,7 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("seacosim: interrupted", file=sys.stderr)
         return 130
+    progress.quiet(getattr(args, "json", False))  # stdout is the result: no bars even on a terminal
     try:
         with interrupts.handled():
             return args.func(args)

@@ -20,10 +20,11 @@ import os
 import sys
 from pathlib import Path
 
-from seacosim import cache_trust, fmu_runtime
+from seacosim import cache_trust, fmu_runtime, progress
 
 _MARKED = []
 _REGISTER = []  # numba's register_jitable once enabled
+_DESCRIBED = {}  # module name: (what its compile is called, seconds it typically takes), for `progress.compiling`
 
 
 def _load_svml():
@@ -96,6 +97,7 @@ def numba_enabled():
         from numba.extending import register_jitable
 
         cache_trust.tolerate_damaged_entries()
+        _announce_compiles()
 
         _REGISTER.append(register_jitable)
         for fn in _MARKED:
@@ -105,13 +107,46 @@ def numba_enabled():
     return numba
 
 
+def describe_compiles(module, what, typical_s):
+    """Name the compile of module `module`'s functions, as `progress.compiling` announces it."""
+    _DESCRIBED[module] = (what, typical_s)
+
+
+def compiling(what, typical_s):
+    """`progress.compiling`, its records beside numba's cache (of this user, `cache_trust`)."""
+    from numba.core import config
+
+    return progress.compiling(what, typical_s, config.CACHE_DIR or cache_dir())
+
+
+def _announce_compiles():
+    """Before numba compiles a function it found in no cache, one line saying what compiles and
+    about how long (`progress.compiling`); what it compiles inside that one is part of it."""
+    from numba.core import event
+
+    class Announce(event.Listener):
+        def __init__(self):
+            self.waits = []  # one per compile under way, the outermost first
+
+        def on_start(self, ev):
+            function = ev.data["dispatcher"].py_func
+            what, typical_s = _DESCRIBED.get(function.__module__, (f"{function.__qualname__} with numba", None))
+            self.waits.append(compiling(what, typical_s))
+            self.waits[-1].__enter__()
+
+        def on_end(self, ev):
+            self.waits.pop().__exit__(None, None, None)
+
+    event.register("numba:compile", Announce())
+
+
 def source_files(*functions):
     """The files of the modules that define `functions`, sorted: what a cached kernel that
     inlines them depends on (`cached_kernel_module`'s sources)."""
     return sorted({Path(sys.modules[fn.__module__].__file__) for fn in functions})
 
 
-def cached_kernel_module(template, tag, namespace, sources):
+def cached_kernel_module(template, tag, namespace, sources, what=None, typical_s=None):
     """Import a copy of the module file `template` whose njit(cache=True) functions see
     `namespace` as globals, so that numba's on-disk cache hits in every later process.
 
@@ -121,7 +156,8 @@ def cached_kernel_module(template, tag, namespace, sources):
     own file in `cache_dir()`, named by a hash of the template, of `sources` (the files of the
     model functions it inlines: numba watches only the cached function's own file), of the
     package's name and of the numba and Python versions, so a changed model compiles afresh and
-    never reads a stale entry.
+    never reads a stale entry. `what` and `typical_s`: how its compile is announced
+    (`describe_compiles`).
     """
     import numba
 
@@ -132,6 +168,7 @@ def cached_kernel_module(template, tag, namespace, sources):
     # cache index names the argument types (NamedTuple classes) by their module
     digest.update(f"{tag} {__name__.partition('.')[0]} {numba.__version__} {sys.version}".encode())
     name = f"seacosim_kernel_{tag}_{digest.hexdigest()[:16]}"
+    describe_compiles(name, what or f"the {tag} kernel", typical_s)
     path = cache_dir() / f"{name}.py"
     if not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -150,4 +187,4 @@ def cached_kernel_module(template, tag, namespace, sources):
     return module
 
 
-__all__ = ["cache_dir", "cached_kernel_module", "jitable", "numba_enabled", "source_files"]
+__all__ = ["cache_dir", "cached_kernel_module", "compiling", "describe_compiles", "jitable", "numba_enabled", "source_files"]

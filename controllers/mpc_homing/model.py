@@ -95,7 +95,8 @@ def _kernel(numba):
     return cached_kernel_module(Path(__file__).with_name("prediction_kernel.py"), "mpc",
                                 {"numba": numba, "np": np, "window_cost": _window_cost,
                                  "window_samples": _window_samples, "window_objective": _window_objective},
-                                source_files(_window_cost, step, vehicle_power, saturate))
+                                source_files(_window_cost, step, vehicle_power, saturate), what="the MPC prediction",
+                                typical_s=60)
 
 
 def _compiled():

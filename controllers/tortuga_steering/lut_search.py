@@ -21,10 +21,12 @@ from seacosim.fmus.tortuga_allocation.model import (
     positions,
     tandem_angles,
 )
-from seacosim.jit import numba_enabled
+from seacosim.jit import describe_compiles, numba_enabled
+from seacosim.progress import bar
 from seacosim.controllers.tortuga_steering.lut import BETAS_DEG, RHO_MINS
 
 numba = numba_enabled()
+describe_compiles(__name__, "the LUT search", 20)
 FINE_STEP_DEG = 1.0  # the paper's grid, where a coarser one finds no feasible configuration
 
 
@@ -136,12 +138,10 @@ def generate(step_deg=1.0, *, p=TortugaParams(), betas_deg=BETAS_DEG, rho_mins=R
     `fill`, a cell with no feasible configuration on the grid is filled and named in the table's
     "filled" list: first a search of that beta_d on the 1-degree grid, then `fill_cell`;
     without, it stays NaN."""
-    from tqdm import tqdm
-
     n_b, n_r = len(betas_deg), len(rho_mins)
     alpha = np.full((n_b, n_r, N_THRUSTERS), np.nan)
     v_g = np.full((n_b, n_r), np.nan)
-    for k, beta_deg in enumerate(tqdm(betas_deg, desc="LUT beta_d", unit="beta", disable=not progress)):
+    for k, beta_deg in enumerate(bar(betas_deg, show=progress, desc="LUT beta_d", unit="beta")):
         beta = np.deg2rad(beta_deg)
         for r, (rho_min, found) in enumerate(best_configurations(beta, rho_mins, step_deg, p).items()):
             if found is not None:

@@ -91,7 +91,8 @@ def _compiled():
                  "TortugaParams": TortugaParams, "N_PARAMS": len(TortugaParams._fields),
                  "to_fixed_tuple": to_fixed_tuple}
     return cached_kernel_module(Path(__file__).with_name("online_kernel.py"), "online", namespace,
-                                source_files(problem, wrap, TortugaParams))
+                                source_files(problem, wrap, TortugaParams), what="the steering problem (11)",
+                                typical_s=30)
 
 
 def evaluate(alpha, beta, rho_min, p):
