@@ -15,6 +15,7 @@ from seacosim.orchestration.homing.runs import CHI0_WORST, simulate_one, summary
 from seacosim.orchestration.homing.metrics import standardised_costs
 from seacosim.orchestration.homing.plots import plot_homing
 from seacosim.orchestration.homing.results import run_homing_system
+from seacosim.progress import bar
 
 RUNS = (("switching", None), ("fourier", 0.05), ("fourier", 0.50), ("fourier", 0.95))
 
@@ -32,7 +33,7 @@ def run_demo(output="results", *, setup=HomingSetup(), fmu_dir=DEFAULT_FMUS):
 
 def homing_table(output, setup):
     rows, curves = [], {}
-    for law, lam in RUNS:
+    for law, lam in bar(RUNS, desc="homing table, batch engine and reference path", unit="law"):
         coeffs = law_coefficients(law, lam)
         costs = simulate_batch(law, CHI0_WORST, coeffs, setup=setup)[0]
         _, trajectory = simulate_one(law, CHI0_WORST, coeffs, setup=setup)
