@@ -92,7 +92,8 @@ def _ticking(expected_s):
     if not shown():
         yield
         return
-    ticks = bar(total=expected_s, bar_format="  {n:.0f} s" + (" of about {total:.0f} s |{bar}|" if expected_s else ""))
+    # the estimate as text, not tqdm's total, which tqdm drops once the count passes it
+    ticks = bar(bar_format="  {n:.0f} s" + (f" of about {expected_s:.0f} s" if expected_s else ""))
     done = threading.Event()
 
     def tick():

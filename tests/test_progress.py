@@ -3,12 +3,14 @@ time and a compile says what compiles before the wait, in that order; a pipe or 
 none of it."""
 
 import fcntl
+import io
 import os
 import struct
 import subprocess
 import sys
 import termios
 import threading
+import time
 
 import pytest
 
@@ -119,3 +121,17 @@ def forget_compiled(cache):
     assert entries
     for entry in entries:
         entry.unlink()
+
+
+class Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_a_compile_past_its_estimate_keeps_counting_its_seconds(monkeypatch, tmp_path):
+    monkeypatch.setattr(sys, "stderr", Terminal())
+    with progress.compiling("the slow thing", 1, tmp_path):
+        time.sleep(2.5)
+    said = sys.stderr.getvalue()
+    assert said.startswith("seacosim: compiling the slow thing (typically about 1 s; later runs reuse it) ...")
+    assert "  1 s of about 1 s" in said and "  2 s of about 1 s" in said  # tqdm once dropped the total here
