@@ -30,9 +30,11 @@ def shown():
 
 
 def say(line):
-    """One line on stderr, when progress is shown."""
+    """One line on stderr, when progress is shown, above any bar drawn."""
     if shown():
-        print(f"seacosim: {line}", file=sys.stderr, flush=True)
+        from tqdm import tqdm
+
+        tqdm.write(f"seacosim: {line}", file=sys.stderr)
 
 
 def bar(iterable=None, *, show=True, **options):

@@ -69,7 +69,8 @@ def compiled_kernel(law_name, substeps):
     # the files whose functions the kernel inlines: a change to any of them is a new cache entry
     sources = source_files(law, make_loop_stages, step, vehicle_power, saturate, _row_getter)
     return cached_kernel_module(KERNEL_TEMPLATE, f"batch_{law_name}_{substeps}", namespace, sources,
-                                what=f"the batch engine for the {law_name} law, {substeps} sub-steps", typical_s=60).kernel
+                                what=f"the batch engine for the {law_name} law"
+                                + ("" if substeps == 1 else f", {substeps} sub-steps"), typical_s=60).kernel
 
 
 def simulate_batch(law, ic, coeffs, *, setup=HomingSetup(), plant=MedusaParams(), power=PowerParams()):
