@@ -93,6 +93,8 @@ def cmd_demo(args):
     from seacosim.orchestration.cosim import DEFAULT_FMUS
     from seacosim.orchestration.homing.demo import run_demo
 
+    progress.say(f"building the {len(COMPONENTS)} FMUs into {DEFAULT_FMUS}, then co-simulating, then the batch "
+                 "engine's table")
     for name in COMPONENTS:  # the FMUs of the co-simulation, FMI 2.0
         print(f"built {build_fmu(name, output=DEFAULT_FMUS)}", flush=True)
     run_demo(args.output, fmu_dir=DEFAULT_FMUS)
