@@ -12,7 +12,8 @@ What the build adds to pythonfmu's and pythonfmu3's output:
   bundle or a wrong GUID, Error never Fatal, no leak per instance, libpython found without
   LD_PRELOAD (resources/loader.txt records the slave, the GUID and the interpreter);
 - resources/requirements.txt says what the host needs (the Python packages, or for a
-  self-contained build the system libraries); resources/MANIFEST the CRC-32 of every file of
+  self-contained build the system libraries); documentation/index.html the ports, parameters,
+  equations and requirements (`component_docs.py`); resources/MANIFEST the CRC-32 of every file of
   resources/, which the binary checks before loading any;
 - the kernels a component runs compiled, compiled ahead of time for one x86-64 level
   (`ahead_of_time.py`), so that no host waits for numba;
@@ -246,11 +247,12 @@ def _requirements(component, runtime):
 
 def _finish(fmu, slave_class, digest, component, slave_module, fmi, runtime=None):
     """Complete the modelDescription, replace the builder's Linux binary by the project's, add
-    the runtime (self-contained), and write resources/loader.txt, requirements.txt, MANIFEST
-    and (FMI 3.0) the terminals."""
+    the runtime (self-contained), and write resources/loader.txt, requirements.txt, MANIFEST,
+    documentation/index.html and (FMI 3.0) the terminals."""
     # here, not at the top: the CLI reads this module's options at every start, and these import numpy
     from seacosim.model_description import complete_model_description
     from seacosim.connectors import terminals_xml
+    from seacosim.component_docs import fmu_index_html
 
     with zipfile.ZipFile(fmu) as archive:
         members = {info.filename: archive.read(info) for info in archive.infolist()}
@@ -271,7 +273,9 @@ def _finish(fmu, slave_class, digest, component, slave_module, fmi, runtime=None
     terminals = terminals_xml(slave_class) if fmi == 3 else None
     if terminals:  # pythonfmu3's own option packs the wrong file (0.3.4), so it is written here
         members["terminalsAndIcons/terminalsAndIcons.xml"] = terminals
-    members["resources/requirements.txt"] = _requirements(component, runtime).encode()
+    requirements = _requirements(component, runtime)
+    members["resources/requirements.txt"] = requirements.encode()
+    members["documentation/index.html"] = fmu_index_html(component.name, fmi, requirements).encode()
     members["resources/MANIFEST"] = "".join(
         f"{zlib.crc32(data):08x} {len(data)} {filename[len('resources/'):]}\n"
         for filename, data in sorted(members.items()) if filename.startswith("resources/")).encode()

@@ -25,7 +25,8 @@ def port_table(slave_class):
             str(int(port.start)) if port.integer else f"{port.start:g}"
         bounds = "" if port.min is None and port.max is None else \
             f"[{_number(port.min, port.integer)}, {_number(port.max, port.integer)}]"
-        rows.append(f"| `{port.name}` | {kind} | {port.unit or '-'} | {start} | {bounds} | {port.description} |\n")
+        unit = "-" if port.integer or not port.unit else port.unit  # FMI gives Integer variables no unit
+        rows.append(f"| `{port.name}` | {kind} | {unit} | {start} | {bounds} | {port.description} |\n")
     return HEADER + "".join(rows)
 
 
@@ -37,12 +38,17 @@ def readme(name):
     return Path(importlib.import_module(COMPONENTS[name].package).__file__).with_name("README.md")
 
 
+def with_port_table(text, slave):
+    """README text with its ports table made from `slave`'s declarations."""
+    text, count = _TABLE.subn(lambda _: port_table(slave), text, count=1)
+    if count != 1:
+        raise ValueError(f"{slave.__name__}'s README has no ports table")
+    return text
+
+
 def rewrite(name):
     path = readme(name)
-    text, count = _TABLE.subn(lambda _: port_table(slave_class(name)), path.read_text(), count=1)
-    if count != 1:
-        raise ValueError(f"{path} has no ports table to rewrite")
-    path.write_text(text)
+    path.write_text(with_port_table(path.read_text(), slave_class(name)))
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-TOOLS = ("seacosim.cli", "seacosim.entry", "seacosim.fmu_build", "seacosim.port_tables")
+TOOLS = ("seacosim.cli", "seacosim.entry", "seacosim.fmu_build", "seacosim.port_tables",
+         "seacosim.component_docs")
 LAYER = {"base": 0, "component": 1, "orchestration": 2, "tool": 3}
 
 
