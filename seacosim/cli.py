@@ -88,13 +88,13 @@ def print_json(result):
 
 
 def cmd_demo(args):
+    # before the imports: the batch engine's imports numba (seconds)
+    progress.say("building the FMUs into build/fmus, then co-simulating medusa_fourier, then the batch engine's table")
     from seacosim.components import COMPONENTS
     from seacosim.fmu_build import build_fmu
     from seacosim.orchestration.cosim import DEFAULT_FMUS
     from seacosim.orchestration.homing.demo import run_demo
 
-    progress.say(f"building the {len(COMPONENTS)} FMUs into {DEFAULT_FMUS}, then co-simulating, then the batch "
-                 "engine's table")
     for name in COMPONENTS:  # the FMUs of the co-simulation, FMI 2.0
         print(f"built {build_fmu(name, output=DEFAULT_FMUS)}", flush=True)
     run_demo(args.output, fmu_dir=DEFAULT_FMUS)
