@@ -9,8 +9,10 @@ per time resolution on its own clock), and takes what the slave description next
 declares: inputs x, y, psi (value references 1-3), outputs a_port, a_starboard (4, 5). It is a
 sketch of the state machine a master drives, not all of it: every request gets RSP_ack and the
 state it leads to, in order; a full slave also refuses what its state does not allow
-(`seacosim serve` does). Its law is a simple one (steer the bearing to the origin with the
-portside thruster only), to show the protocol, not the paper's controller.
+(`seacosim serve` does). Its inputs start at the start values the .dcpx declares (the plant's
+x0, y0, psi0 in the shipped systems) until the master sends any. Its law, a bearing-gated
+pulse of the one working thruster (the form of the paper's switching law, eqs. 35-36), is
+simple and homes the vehicle from there within 5 m of the origin in about 1200 s.
 """
 
 import math
@@ -21,22 +23,25 @@ import time
 
 UUID = bytes.fromhex("5eac0510dcf24e1a9f5e0d1e0c0a1b2c")  # as dcp_endpoint.dcpx declares it
 INPUT_VRS, OUTPUT_VRS = (1, 2, 3), (4, 5)
+START = [70.26, 70.26, 5.14]  # x, y, psi before the first inputs, as dcp_endpoint.dcpx declares them
 ALIVE, CONFIGURATION, PREPARING, PREPARED, CONFIGURING, CONFIGURED, INITIALIZING, INITIALIZED, SENDING_I, \
     SYNCHRONIZING, SYNCHRONIZED, RUNNING, COMPUTING, COMPUTED, SENDING_D, STOPPING, STOPPED = range(17)
 NRT = 2
 
 
 def law(x, y, psi):
-    """(a_port, a_starboard) in percent: turn towards the origin, forward thrust when facing it."""
-    bearing = math.atan2(-y, -x) - psi
-    bearing = math.atan2(math.sin(bearing), math.cos(bearing))
-    return max(-60.0, min(60.0, 40.0 + 30.0 * bearing)), 0.0
+    """(a_port, a_starboard) in percent. The portside thruster alone also turns the vehicle (to
+    port), so it circles: slowly (20 %) while the origin lies from 60 degrees to starboard round
+    to 120 degrees to port of the bow, where going ahead brings it closer; fast (60 %, the
+    plant's a_max) through the rest of the circle."""
+    bearing = math.atan2(-y, -x) - psi  # of the origin, from the bow, positive to port
+    return (20.0 if math.sin(bearing + math.pi / 3) > 0 else 60.0), 0.0
 
 
 class Slave:
     def __init__(self, sock):
         self.sock, self.state, self.master, self.mode = sock, ALIVE, None, NRT
-        self.inputs, self.order, self.outputs, self.target = [0.0, 0.0, 0.0], {}, {}, None
+        self.inputs, self.order, self.outputs, self.target = list(START), {}, {}, None
         self.period, self.next_step, self.seq = 0.1, None, 0
 
     def notify(self, *states):

@@ -8,6 +8,7 @@ that makes a communication step one step) and all three operating modes, on one 
 control and data.
 """
 
+import math
 import uuid as uuidlib
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -159,11 +160,21 @@ def parse(text, where):
         for element in root.iterfind("Variables/Variable"):
             (causality,) = [c for c in element if c.tag in ("Input", "Output", "Parameter", "StructuralParameter")]
             (typed,) = list(causality)
+            start = typed.get("start")
+            if typed.tag == "Float64" and start is not None and not _finite(start):  # a master sends it
+                raise ValueError(f"variable {element.get('name')}: start {start!r} is not a finite number")
             variables.append(Variable(element.get("name"), int(element.get("valueReference")), causality.tag,
-                                      typed.tag, typed.get("start"), element.get("variability", "continuous")))
+                                      typed.tag, start, element.get("variability", "continuous")))
         nrt = root.find("OpMode/NonRealTime")
         steps = None if nrt is None or nrt.get("maxSteps") is None else int(nrt.get("maxSteps"))
     except (TypeError, ValueError) as error:
         raise DescriptionError(f"{where}: {error}") from None
     return SlaveDescription(root.get("dcpSlaveName", ""), identity, modes, resolutions, control, tuple(variables),
                             steps)
+
+
+def _finite(text):
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False

@@ -82,9 +82,10 @@ class RemoteInstance:
         variables = {v.name: v for v in self.model.modelVariables}
         self.output_names = outputs
         self.outputs = [variables[name] for name in outputs] + [LinkColumn(f"link.{c}") for c in LINK_COLUMNS]
-        self.inputs = {name: float(variables[name].start or 0.0) for name in inputs}
         self.stderr = RateLimitedLog()
         self.session = Session(address, description, inputs, outputs, step_size, op_mode)
+        # until the first exchange, the start values the slave declares (a served FMU: its own)
+        self.inputs = {v.name: float(v.start or 0.0) for v in self.session.inputs}
         self.op_mode, self.pacer = op_mode, pacer
         self.link = link or Link()
         self.deadline = deadline

@@ -284,3 +284,8 @@ def test_the_slave_description_declares_the_fmus_ports(slave, tmp_path):
     path.write_text("<fmiModelDescription/>")
     with pytest.raises(dcpx.DescriptionError, match="the root element is <fmiModelDescription>"):
         dcpx.read(path)
+    for start in ("abc", "nan"):  # a master sends an input's start value as its first
+        path.write_text(slave.description_text.replace('start="0"', f'start="{start}"', 1))
+        with pytest.raises(dcpx.DescriptionError) as refused:
+            dcpx.read(path)
+        assert str(refused.value) == f"{path}: variable x: start '{start}' is not a finite number"

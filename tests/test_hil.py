@@ -406,7 +406,7 @@ def test_hard_real_time_ends_the_run_at_the_first_step_without_its_answer(contro
 
 @pytest.mark.parametrize("mode, factor, stop", [("nrt", 100.0, 300.0), ("srt", 1.0, 5.0)])
 def test_reference_endpoint_in_plain_python_runs_as_the_controller(fmu_dir, mode, factor, stop):
-    """examples/dcp_endpoint.py, a DCP slave in 131 lines of standard library, with its .dcpx:
+    """examples/dcp_endpoint.py, a DCP slave in 136 lines of standard library, with its .dcpx:
     in NRT, and in SRT on its own clock, its command of t_i is its law of the plant outputs of
     t_(i-1), one step late as in Jacobi."""
     client = Served([sys.executable, str(EXAMPLES / "dcp_endpoint.py"), "127.0.0.1", "0"])
@@ -430,6 +430,46 @@ def test_reference_endpoint_in_plain_python_runs_as_the_controller(fmu_dir, mode
     expected = np.array([law(*s)[0] for s in zip(x[:-1], y[:-1], psi[:-1])])
     # SRT on a loaded machine may hold a step: each fresh command is still the law of the step before
     assert np.array_equal(a[1:][fresh], expected[fresh]) and fresh.sum() > 0.9 * (n - 1)
+
+
+def test_reference_endpoint_homes_the_vehicle_from_the_systems_start_values(fmu_dir, monkeypatch):
+    """The example endpoint (in a thread here, so that its law's arguments can be recorded)
+    answers the start with the law of the plant's x0, y0, psi0, which its .dcpx declares and
+    the master sends as the initial inputs, and brings the vehicle within R_f = 5 m of the
+    origin in the system's stop time, with only the portside thruster."""
+    import socket
+
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    import dcp_endpoint
+
+    used, law = [], dcp_endpoint.law
+    monkeypatch.setattr(dcp_endpoint, "law", lambda *inputs: used.append(inputs) or law(*inputs))
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    slave = dcp_endpoint.Slave(sock)
+
+    def serve():  # NRT: every answer is a request's; the socket's closing ends it
+        while True:
+            try:
+                slave.handle(*sock.recvfrom(65536))
+            except OSError:
+                return
+
+    threading.Thread(target=serve, daemon=True).start()
+    system = load_system(SYSTEMS["medusa_fourier"], fmu_dir)
+    try:
+        columns, rows, report = run_hil(
+            "medusa_fourier", remotes=[f"Controller=dcp+udp://127.0.0.1:{sock.getsockname()[1]}"], factor=1e4,
+            mode="nrt", deadline=0.5, fmu_dir=fmu_dir, descriptions=[f"Controller={EXAMPLES / 'dcp_endpoint.dcpx'}"])
+    finally:
+        sock.close()
+    start = tuple(system.components["Plant"].parameters[name] for name in ("x0", "y0", "psi0"))
+    assert used[0] == start == tuple(dcp_endpoint.START)
+    assert report["links"]["Controller"]["received"] == len(rows) == round(system.stop_time / 0.1) + 1
+    data = np.array(rows)
+    distance = np.hypot(data[:, columns.index("Plant.x")], data[:, columns.index("Plant.y")])
+    assert distance[0] > 90.0 and distance[-1] <= 5.0
+    assert np.all(data[:, columns.index("Plant.a_starboard_applied")] == 0.0)
 
 
 @pytest.mark.parametrize("argv, message", [
