@@ -10,7 +10,7 @@ from seacosim.orchestration import dcpx
 from seacosim.orchestration.dcp import OpMode
 from seacosim.orchestration.cosim import DEFAULT_FMUS, RunResult, checked_scenario, logged_run, refuse_overwriting, written
 from seacosim.orchestration.algorithms import JACOBI
-from seacosim.orchestration.instance import Instance
+from seacosim.orchestration.master import held
 from seacosim.orchestration.realtime import Pacer
 from seacosim.orchestration.remote import RemoteInstance
 from seacosim.orchestration.serve import parse_address
@@ -117,7 +117,7 @@ def run_hil(system_path, *, remotes=(), factor=1.0, scenario=None, output=None, 
 
         def instance(component):
             if component.name not in remotes:
-                return Instance(component)
+                return held(component)
             link = links.get(component.name, Link())
             wait = deadline if deadline is not None else link.deadline if link.deadline is not None else \
                 max(pacer.period, MIN_DEADLINE)

@@ -1,6 +1,11 @@
 """One FMU instance of a system's component, over fmpy's FMI 2.0 and FMI 3.0 APIs (an FMI 3.0
 FMU is driven through `fmi3_driver.Fmi3Driver`, which takes the FMI 2.0 calls), with its log;
-and RunError, which names the FMU, the time and the status of a failed call."""
+and RunError, which names the FMU, the time and the status of a failed call.
+
+What the FMU logs goes to the instance's log, and its warnings to stderr as they come. A host
+that says an FMU's errors itself (the master: in the RunError of the call they belong to)
+holds its instances' Error and Fatal lines (`hold_errors`), so that the user reads each once;
+the lines no RunError takes are echoed after the step (`echo_errors`) or when it is freed."""
 
 import shutil
 import sys
@@ -18,17 +23,18 @@ STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pendi
 
 
 class RunError(RuntimeError):
-    def __init__(self, component, time, status, log):
-        said = [line for line in log if not line.startswith("[OK]")]  # what went wrong, not the start-up report
-        detail = "; ".join(said[-3:]) if said else "no message"
-        super().__init__(f"FMU {component} failed at t = {time:g} s with status {STATUS.get(status, status)}: {detail}")
+    def __init__(self, component, time, status, lines):
+        word = STATUS.get(status, status)
+        detail = "; ".join(line.removeprefix(f"[{word}] ") for line in lines)  # the status is said once
+        super().__init__(f"FMU {component} failed at t = {time:g} s with status {word}: {detail or 'no message'}")
         self.component, self.time, self.status = component, time, status
 
 
 class Instance:
-    """One FMU instance of a component, with its variables, outputs and log."""
+    """One FMU instance of a component, with its variables, outputs and log; `hold_errors`: its
+    Error and Fatal lines wait in `held_errors` for the host to say (`taken_errors`)."""
 
-    def __init__(self, component):
+    def __init__(self, component, hold_errors=False):
         self.name = component.name
         self.model = component.model
         self.variables = {v.name: v for v in self.model.modelVariables}
@@ -40,7 +46,7 @@ class Instance:
         reals = [v for v in self.outputs if self._kinds[v.name] == "Real"]
         others = [v for v in self.outputs if self._kinds[v.name] != "Real"]
         self._output_calls = [([v.name for v in group], [v.valueReference for v in group]) for group in (reals, others)]
-        self.log = []
+        self.log, self.hold_errors, self.held_errors = [], hold_errors, []
         self.unzipdir = workdirs.extract(component.fmu, "fmu", SystemFileError, "FMU")  # removed when freed
         fmi3 = self.model.fmiVersion.startswith("3")
         self.fmu = (Fmi3Driver if fmi3 else FMU2Slave)(
@@ -59,12 +65,17 @@ class Instance:
             _INSTANCES.pop(self.name, None)
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             call = "fmi3InstantiateCoSimulation" if fmi3 else "fmi2Instantiate"
-            raise RunError(self.name, 0.0, 3, self.log or [f"{call} returned NULL"]) from None
+            said = [line for line in self.log if line.startswith(("[Error]", "[Fatal]"))]  # the held ones, if held
+            self.held_errors.clear()
+            raise RunError(self.name, 0.0, 3, said or [f"{call} returned NULL"]) from None
 
     def record(self, status, text):
-        self.log.append(f"[{STATUS.get(status, status)}] {text}")
-        if status >= 1:  # stderr: stdout may be a JSON result
-            print(f"{self.name}: [{STATUS.get(status, status)}] {text}", file=sys.stderr)
+        line = f"[{STATUS.get(status, status)}] {text}"
+        self.log.append(line)
+        if status >= 3 and self.hold_errors:
+            self.held_errors.append(line)
+        elif status >= 1:
+            _echo(self.name, line)
 
     def set(self, names, values):
         by_type = {}
@@ -98,8 +109,26 @@ class Instance:
         except FMICallException:
             pass
         self.fmu.freeInstance()
+        echo_errors(self)
         _INSTANCES.pop(self.name, None)
         shutil.rmtree(self.unzipdir, ignore_errors=True)
+
+
+def taken_errors(instance):
+    """The Error and Fatal lines `instance` holds, taken from it: the RunError made of them says them."""
+    lines = list(instance.held_errors)
+    instance.held_errors.clear()
+    return lines
+
+
+def echo_errors(instance):
+    """The lines `instance` holds, which no RunError says, to stderr."""
+    for line in taken_errors(instance):
+        _echo(instance.name, line)
+
+
+def _echo(name, line):
+    print(f"{name}: {line}", file=sys.stderr)  # stderr: stdout may be a JSON result
 
 
 # fmpy's native proxy, which formats the variadic C logger call, holds one Python logger for
@@ -115,7 +144,7 @@ def _route(env, instance_name, status, category, message):
     if target is not None:
         target.record(status, text)
     else:
-        print(f"{name}: [{STATUS.get(status, status)}] {text}", file=sys.stderr)
+        _echo(name, f"[{STATUS.get(status, status)}] {text}")
 
 
 def _callbacks():
@@ -130,8 +159,8 @@ def _callbacks():
 
 
 def call(instance, t, fn, *args, **kwargs):
-    """fn(*args, **kwargs) of `instance` at time t; RunError if the FMU refuses it."""
+    """fn(*args, **kwargs) of `instance` at time t; RunError if the FMU refuses it, with the errors it holds."""
     try:
         return fn(*args, **kwargs)
     except FMICallException as error:
-        raise RunError(instance.name, t, error.status, instance.log) from None
+        raise RunError(instance.name, t, error.status, taken_errors(instance)) from None

@@ -16,8 +16,8 @@ import math
 from seacosim.conventions import MAX_STEPS
 from seacosim.interrupts import check as check_interrupts, deferred
 from seacosim.orchestration.algorithms import GAUSS_SEIDEL, algorithm as make_algorithm
-from seacosim.orchestration.instance import Instance, RunError, call
-from seacosim.orchestration.observers import FiniteValues, ResultCsv, RowSpool, SimulatedTime
+from seacosim.orchestration.instance import Instance, RunError, call, taken_errors
+from seacosim.orchestration.observers import FiniteValues, HeldErrors, ResultCsv, RowSpool, SimulatedTime
 from seacosim.orchestration.step_calls import step_calls
 from seacosim.orchestration.system import SystemFileError
 from seacosim.orchestration.units import IDENTITY
@@ -44,14 +44,15 @@ def run(system, *, algorithm=GAUSS_SEIDEL, stop_time=None, step_size=None, outpu
     input_names = {name: [c.input for c in links] for name, links in inputs_of.items()}
     instances, outputs = {}, {}
     spool = RowSpool()
-    told = [FiniteValues(instances), spool, SimulatedTime(system.name, start, start + n_steps * h)]
+    told = [FiniteValues(instances), HeldErrors(instances), spool,
+            SimulatedTime(system.name, start, start + n_steps * h)]
     try:
         if output is not None:
             told.append(ResultCsv(output))
         told.extend(observers)
         with deferred():  # Ctrl-C and SIGTERM between steps, not inside an FMU's Python code
             for name in steps.order:
-                instances[name] = (instance_factory or Instance)(system.components[name])
+                instances[name] = (instance_factory or held)(system.components[name])
             columns = ["time"] + [f"{name}.{v.name}" for name in steps.order for v in instances[name].outputs]
             for observer in told:
                 observer.start(columns)
@@ -107,7 +108,7 @@ def check_initialisation(system):
     instantiated and initialised with the system's parameters, then freed; RunError naming the
     FMU that refuses them (`_initialise`: a lambda without a row in the coefficient table, say)."""
     for component in system.components.values():
-        inst = Instance(component)
+        inst = held(component)
         try:
             _initialise(inst, component, system.start_time, system.stop_time)
         finally:
@@ -122,9 +123,14 @@ def _initialise(inst, component, start, stop):
     if component.parameters:
         call(inst, start, inst.set, list(component.parameters), list(component.parameters.values()))
     call(inst, start, inst.fmu.exitInitializationMode)
-    errors = [line for line in getattr(inst, "log", ()) if line.startswith("[Error]")]
+    errors = taken_errors(inst)
     if errors:
         raise RunError(component.name, start, 3, errors)
+
+
+def held(component):
+    """The Instance of a component whose errors the master says (`instance.hold_errors`)."""
+    return Instance(component, hold_errors=True)
 
 
 def step_count(name, start, stop, h):

@@ -2,8 +2,9 @@
 observer's `start(columns)` once the instances exist, `step(t, row)` at every point, in the
 order given, and `close()` at the end, also after a failure. A row is refused (RunError) by
 `FiniteValues` before any later observer records it, so no result reads as a number it is not;
-`RowSpool` keeps the rows, `ResultCsv` writes them as they come, `SimulatedTime` shows how far
-the run has come on a terminal."""
+`HeldErrors` says the errors an FMU logged in a call it did not refuse, `RowSpool` keeps the
+rows, `ResultCsv` writes them as they come, `SimulatedTime` shows how far the run has come on a
+terminal."""
 
 import csv
 import fcntl
@@ -16,7 +17,7 @@ from array import array
 import numpy as np
 
 from seacosim import progress
-from seacosim.orchestration.instance import RunError
+from seacosim.orchestration.instance import RunError, echo_errors, taken_errors
 
 FLUSH_SECONDS = 1.0  # a result CSV is on disk at most this much wall time behind the run
 FLUSH_CHARACTERS = 1 << 16  # and holds at most this much text: memory bounded however fast the run
@@ -38,7 +39,7 @@ class FiniteValues:
         if bad is not None:
             column, value = bad
             component = column.partition(".")[0]
-            raise RunError(component, t, 3, self.instances[component].log + [f"output {column} is {value}"])
+            raise RunError(component, t, 3, taken_errors(self.instances[component]) + [f"output {column} is {value}"])
 
     def close(self):
         pass
@@ -62,6 +63,25 @@ class SimulatedTime:
     def close(self):
         if self.bar is not None:
             self.bar.close()
+
+
+class HeldErrors:
+    """The errors the instances hold that no RunError took (their call went on), on stderr at
+    the end of the step they came in."""
+
+    def __init__(self, instances):
+        self.instances = instances
+
+    def start(self, columns):
+        pass
+
+    def step(self, t, row):
+        for instance in self.instances.values():
+            if instance.held_errors:
+                echo_errors(instance)
+
+    def close(self):
+        pass
 
 
 class RowSpool:

@@ -91,7 +91,7 @@ class RemoteInstance:
         self.deadline = deadline
         self.rng = np.random.default_rng(seed)
         self.fmu = self  # the master calls instance.fmu.<FMI call>
-        self.log = []
+        self.held_errors = []  # of an FMU's log, which it has none of: the master reads an instance's
         self.queue, self.held_back = [], None  # (release wall time, order, datagrams); a reordered request
         self.requests, self.values, self.fresh_time = 0, None, None
         self.missed_steps = 0  # NRT: steps the slave has not been told to make (dropped requests)

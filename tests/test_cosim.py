@@ -238,6 +238,34 @@ def test_cli_run_reports_bad_input(argv, message, fmu_dir):
     assert done.returncode == 2 and message in done.stderr
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["--set", "Controller.lambda=0.33"], "lambda 0.33 has no row in table_b8.csv"),  # the FMU, initialising
+    (["--set", "Plant.a_min=50", "--set", "Plant.a_max=40"], "a_min = 50.0 exceeds a_max = 40.0"),  # its initialize
+    (["--set", "Plant.a_max=1e308"], "a_max = '1e308' is outside [-100, 100]"),  # the master, before the FMU
+    (["--set", "Plant.K=1"], "non-finite"),  # midway: the thrust diverges within a second
+])
+def test_a_refusal_is_said_once_on_the_error_line(argv, message, fmu_dir):
+    """The run's error line says the refusal, and stderr says it nowhere else (the FMU still
+    logs it, for a host that reads only the log: test_fmus); the status is not said twice."""
+    done = subprocess.run([sys.executable, "-m", "seacosim.cli", "run", "medusa_fourier", "--fmus", str(fmu_dir),
+                           "--stop-time", "10", *argv], capture_output=True, text=True)
+    assert done.returncode == 2 and done.stderr.count(message) == 1
+    last = done.stderr.strip().splitlines()[-1]
+    assert last.startswith("seacosim run: error: ") and message in last and "[Error]" not in last
+
+
+def test_an_error_logged_in_a_call_the_fmu_does_not_refuse_is_echoed_after_the_step(capsys):
+    from types import SimpleNamespace
+
+    from seacosim.orchestration.observers import HeldErrors
+
+    plant = SimpleNamespace(name="Plant", held_errors=["[Error] x0 is not taken"])
+    observer = HeldErrors({"Plant": plant})
+    observer.step(0.1, [])
+    observer.step(0.2, [])
+    assert capsys.readouterr().err == "Plant: [Error] x0 is not taken\n" and plant.held_errors == []
+
+
 def test_gauss_seidel_reads_a_component_first_only_where_a_component_before_it_takes_its_outputs(fmu_dir):
     """medusa_fourier: the controller needs the plant's pose before the plant's inputs are set;
     nobody takes the power model's outputs, so it is read once, after its inputs."""
