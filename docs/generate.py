@@ -1,0 +1,90 @@
+"""The docs site's generated pages, written into docs/_generated/ before Sphinx reads the
+sources (conf.py calls `write`): one page per component from its declarations
+(`seacosim.component_docs`, the text each FMU carries as documentation/index.html) with the
+plot of its reference result, and the CLI reference from the command's own parser."""
+
+import argparse
+import csv
+import os
+from pathlib import Path
+
+GENERATED = Path(__file__).with_name("_generated")
+
+
+def _subcommands(parser):
+    action = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    helps = {choice.dest: choice.help for choice in action._choices_actions}
+    return [(name, helps.get(name, ""), sub) for name, sub in action.choices.items()]
+
+
+def cli_reference():
+    """Markdown: `seacosim --help` and each subcommand's --help, as the parser prints them."""
+    from seacosim.cli import build_parser
+
+    os.environ["COLUMNS"] = "100"  # argparse wraps at the terminal's width: one width for the page
+    parser = build_parser()
+    parts = ["# CLI reference", "", "Generated from the parser of the `seacosim` command: what `--help` prints.", "",
+             "```text", parser.format_help().rstrip(), "```", ""]
+    for name, text, sub in _subcommands(parser):
+        parts += [f"## seacosim {name}", "", f"{text[0].upper()}{text[1:]}." if text else "", "",
+                  "```text", sub.format_help().rstrip(), "```", ""]
+    return "\n".join(parts)
+
+
+def reference_plot(name, csv_path, png):
+    """The component's reference result (<Name>_ref.csv): each column against the first."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    with open(csv_path, newline="") as f:
+        header, *rows = list(csv.reader(f))
+    columns = list(zip(*[[float(v) for v in row] for row in rows]))
+    count = len(header) - 1
+    wide = min(count, 3)
+    fig, axes = plt.subplots((count + wide - 1) // wide, wide, figsize=(3.3 * wide, 2.4 * ((count + wide - 1) // wide)),
+                             squeeze=False, sharex=True, layout="constrained")
+    for k, ax in enumerate(axes.flat):
+        if k >= count:
+            ax.set_visible(False)
+            continue
+        ax.plot(columns[0], columns[k + 1], lw=1.2)
+        ax.set_title(header[k + 1], fontsize=9)
+        ax.grid(alpha=0.3)
+        if k >= count - wide:
+            ax.set_xlabel(header[0])
+    fig.suptitle(f"{name}: reference result ({csv_path.name})", fontsize=10)
+    fig.savefig(png, dpi=90)
+    plt.close(fig)
+
+
+def component_pages():
+    """{file name: Markdown} of every component's page, and its reference plot written."""
+    import importlib
+
+    from seacosim.component_docs import page
+    from seacosim.components import COMPONENTS
+
+    pages = {}
+    for name, component in COMPONENTS.items():
+        text = page(name)
+        model = f"{component.package}.model"
+        folder = Path(importlib.import_module(component.package).__file__).parent
+        reference = folder / f"{name}_ref.csv"
+        if reference.is_file():
+            reference_plot(name, reference, GENERATED / f"{name}_ref.png")
+            text += f"\n## Reference result\n\n![{name}'s reference result]({name}_ref.png)\n"
+        if importlib.util.find_spec(model) is not None:
+            text += f"\n## Equations (`model.py`)\n\n```{{eval-rst}}\n.. automodule:: {model}\n   :members:\n```\n"
+        pages[f"{name}.md"] = text
+    return pages
+
+
+def write():
+    GENERATED.mkdir(exist_ok=True)
+    files = {"cli-reference.md": cli_reference(), **component_pages()}
+    for file, text in files.items():
+        path = GENERATED / file
+        if not path.is_file() or path.read_text() != text:  # unchanged files keep Sphinx's cache
+            path.write_text(text)
