@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seacosim.fmus.medusa_plant.model import thrusters_working
 from seacosim.orchestration.cosim import DEFAULT_FMUS
 from seacosim.orchestration.homing.batch import simulate_batch
 from seacosim.orchestration.homing.closed_loop import TRAJECTORY_COLUMNS, HomingSetup
@@ -42,8 +43,10 @@ def homing_table(output, setup):
         if lam is not None:
             row.update(standardised_costs(row["J_ISE"], row["J_E"], lam))
         rows.append(row)
+        # a_port, a_starboard as applied: the laws command the working thruster within bounds only
         columns = {name: trajectory[:, k] for k, name in enumerate(TRAJECTORY_COLUMNS)}
-        columns["a"] = columns["a_port"] + columns["a_starboard"]  # one of them is the failed one
+        columns["port_working"], columns["starboard_working"] = thrusters_working(
+            setup.conditions.failed_thruster, setup.conditions.fault_time, columns["time"])
         curves[label] = columns
     keys = list(dict.fromkeys(k for row in rows for k in row))
     with open(output / "homing_metrics.csv", "w", newline="") as f:

@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seacosim.fmus.medusa_plant.model import thrusters_working
 from seacosim.orchestration.cosim import run_system
 from seacosim.orchestration.system import SystemFileError
 from seacosim.orchestration.homing.metrics import reach_times
@@ -22,7 +23,7 @@ def evaluate(result, plot=None, R_f=5.0):
         if not any(c.model.modelName == "MedusaPlant" for c in system.components.values()):
             raise SystemFileError(f"--plot needs a MedusaPlant or TortugaPlant component in {system.name}")
         Path(plot).parent.mkdir(parents=True, exist_ok=True)
-        plot_run(columns, rows, system, plot, R_f)
+        plot_run(columns, rows, system, plot, R_f, result.events)
     metrics = homing_metrics(columns, rows, system, R_f) or {"stop_time": rows[-1][0]}
     if result.events:
         metrics["events"] = result.events
@@ -66,20 +67,35 @@ def _recovery_point(system):
     return 0.0, 0.0
 
 
-def plot_run(columns, rows, system, path, R_f=5.0):
-    """Trajectory, thruster command and distance to the recovery point of a homing run."""
-    from seacosim.orchestration.homing.plots import plot_homing
+def plot_run(columns, rows, system, path, R_f=5.0, events=()):
+    """Trajectory, thruster commands and distance to the recovery point of a homing run, with
+    the scenario events applied (`cosim.RunResult.events`)."""
+    from seacosim.orchestration.homing.plots import LINK_STATES, plot_homing
 
     names = {c.model.modelName: c.name for c in system.components.values()}
     plant = names["MedusaPlant"]
     data = np.asarray(rows, dtype=float)
     controller = next(c.name for c in system.components.values() if c.name != plant and
                       f"{c.name}.a_port" in columns)
-    run = {
-        "time": data[:, 0],
-        "x": data[:, columns.index(f"{plant}.x")],
-        "y": data[:, columns.index(f"{plant}.y")],
-        "a": data[:, columns.index(f"{controller}.a_port")] + data[:, columns.index(f"{controller}.a_starboard")],
-    }
+    t = data[:, 0]
+    port, starboard = _thrusters_working(system.components[plant], events, t)
+    run = {"time": t, "x": data[:, columns.index(f"{plant}.x")], "y": data[:, columns.index(f"{plant}.y")],
+           "a_port": data[:, columns.index(f"{controller}.a_port")],
+           "a_starboard": data[:, columns.index(f"{controller}.a_starboard")],
+           "port_working": port, "starboard_working": starboard}
+    run.update({state: data[:, columns.index(f"{controller}.link.{state}")] for state, *_ in LINK_STATES
+                if f"{controller}.link.{state}" in columns})  # a HIL run's remote controller
     x_r, y_r = _recovery_point(system)
-    plot_homing({system.name: run}, path, x_r, y_r, R_f)
+    plot_homing({system.name: run}, path, x_r, y_r, R_f, events)
+
+
+def _thrusters_working(plant, events, t):
+    """(portside, starboard) working over the run's times: the plant's failed_thruster and
+    fault_time, as its parameters give them and the scenario's events set them."""
+    start = {v.name: v.start for v in plant.model.modelVariables}
+    values = {name: np.full(len(t), float(plant.parameters.get(name, start[name])))
+              for name in ("failed_thruster", "fault_time")}
+    for event in events:
+        if event["component"] == plant.name and event["variable"] in values and event["action"] == "set":
+            values[event["variable"]][t >= event["time"]] = float(event["value"])
+    return thrusters_working(values["failed_thruster"], values["fault_time"], t)

@@ -39,12 +39,8 @@ def lambda_sweep(table=TABLE_B8, map_points=None):
 
 
 def write_sweep(rows, folder, table=TABLE_B8):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from seacosim.controllers.fourier_homing.model import fourier_series
+    from seacosim.orchestration.figures import plt, save
 
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -55,25 +51,38 @@ def write_sweep(rows, folder, table=TABLE_B8):
     lam = np.array([r["lambda"] for r in rows])
     fig, ax = plt.subplots(figsize=(6, 5), layout="constrained")
     ax.plot([r["J_E_std"] for r in rows], [r["J_ISE_std"] for r in rows], "o-")
-    for r in rows:
-        ax.annotate(f"{r['lambda']:.2f}", (r["J_E_std"], r["J_ISE_std"]), fontsize=7)
-    ax.set(xlabel="J_E (std)", ylabel="J_ISE (std)", title="Pareto front (paper 1, Fig. 5a)")
-    fig.savefig(folder / "pareto_front.png", dpi=120)
-    plt.close(fig)
+    for k, ((J_E, J_ISE), lams) in enumerate(_coincident(rows).items()):  # above and below the front in turn
+        ax.annotate(", ".join(f"{v:.2f}" for v in lams), (J_E, J_ISE), xytext=(5, 4) if k % 2 else (-5, -4),
+                    textcoords="offset points", ha="left" if k % 2 else "right", va="bottom" if k % 2 else "top",
+                    fontsize=7)
+    ax.set(xlabel="J_E / J_E(ref)", ylabel="J_ISE / J_ISE(ref)",
+           title="Pareto front (paper 1, Fig. 5a), labels: lambda")
+    ax.margins(0.1)  # room for the labels of the end points
+    save(fig, folder / "pareto_front.png")
     fig, ax = plt.subplots(figsize=(6, 4), layout="constrained")
-    for key in ("IF_ISE", "IF_E", "IF_Tot"):
-        ax.plot(lam, [r[key] for r in rows], "o-", label=key)
+    for key, what in (("IF_ISE", "distance, J_ISE"), ("IF_E", "energy, J_E"), ("IF_Tot", "weighted, J_Tot")):
+        ax.plot(lam, [r[key] for r in rows], "o-", label=f"{key} ({what})")
     ax.set(xlabel="lambda", ylabel="improvement factor (%)", title="Improvement factors (paper 1, Fig. 5b)")
-    ax.legend()
-    fig.savefig(folder / "improvement_factors.png", dpi=120)
-    plt.close(fig)
+    ax.legend(fontsize=8)
+    save(fig, folder / "improvement_factors.png")
     alpha = np.linspace(-np.pi, np.pi, 361)
+    thetas = sorted(load_table(table).items())
+    colours = plt.cm.viridis(np.linspace(0, 1, len(thetas)))  # 19 laws: a scale, not a legend of repeated colours
     fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
-    for lam_k, theta in sorted(load_table(table).items()):
+    for (lam_k, theta), colour in zip(thetas, colours):
         ax.plot(np.rad2deg(alpha), np.clip(fourier_series(np.cos(alpha), np.sin(alpha), theta), -60, 60),
-                lw=0.8, label=f"{lam_k:.2f}")
-    ax.set(xlabel="alpha (deg)", ylabel="a_p (%)", title="Control action over alpha (paper 1, Fig. 6)")
-    ax.legend(fontsize=6, ncol=4)
-    fig.savefig(folder / "control_action.png", dpi=120)
-    plt.close(fig)
+                lw=0.8, color=colour)
+    scale = plt.cm.ScalarMappable(plt.Normalize(thetas[0][0], thetas[-1][0]), "viridis")
+    fig.colorbar(scale, ax=ax, label="lambda")
+    ax.set(xlabel="alpha (deg)", ylabel="portside command a_p (%)", title="Control action over alpha (paper 1, Fig. 6)")
+    save(fig, folder / "control_action.png")
     return folder
+
+
+def _coincident(rows):
+    """{(J_E_std, J_ISE_std): [lambda, ...]}: one label for the lambdas whose laws land on the
+    same point (Table B.8 has some equal rows)."""
+    points = {}
+    for r in rows:
+        points.setdefault((round(r["J_E_std"], 3), round(r["J_ISE_std"], 3)), []).append(r["lambda"])
+    return points

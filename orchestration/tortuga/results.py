@@ -80,33 +80,20 @@ def evaluate(result, plot=None):
         return None
     if plot:
         Path(plot).parent.mkdir(parents=True, exist_ok=True)
-        plot_run(result.columns, result.rows, result.system, plot)
+        plot_run(result.columns, result.rows, result.system, plot, result.events)
     if result.events:
         metrics["events"] = result.events
     return metrics
 
 
-def plot_run(columns, rows, system, path):
-    """Track, thruster angles and speed along the demanded course of a Tortuga run."""
-    import matplotlib
+def plot_run(columns, rows, system, path, events=()):
+    """Track, thruster angles and speed along the demanded course of a Tortuga run, with the
+    scenario events applied (`cosim.RunResult.events`)."""
+    from seacosim.orchestration.tortuga.plots import plot_tortuga
 
-    matplotlib.use("Agg")  # files only; no screen is assumed
-    import matplotlib.pyplot as plt
-
-    names = _names(system)
-    plant = names["TortugaPlant"]
+    plant = _names(system)["TortugaPlant"]
     data = np.asarray(rows, dtype=float)
-    t = data[:, 0]
-    col = lambda name: data[:, columns.index(name)]  # noqa: E731
     _, along = _speed_along(columns, data, system)
-    fig, (track, angles, speed) = plt.subplots(1, 3, figsize=(15, 4.5), layout="constrained")
-    track.plot(col(f"{plant}.x"), col(f"{plant}.y"))
-    track.set(xlabel="x (m)", ylabel="y (m)", title=f"{system.name}: track", aspect="equal")
-    for i, alpha in enumerate(_angles(columns, data, system).T, start=1):
-        angles.plot(t, np.degrees(alpha), label=f"alpha_{i}")
-    angles.set(xlabel="time (s)", ylabel="thruster angle (deg)", title="thruster angles")
-    angles.legend()
-    speed.plot(t, along)
-    speed.set(xlabel="time (s)", ylabel="speed along beta_d (m/s)", title="speed along the demanded course")
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    run = {"time": data[:, 0], "x": data[:, columns.index(f"{plant}.x")], "y": data[:, columns.index(f"{plant}.y")],
+           "alpha": _angles(columns, data, system), "along": along}
+    plot_tortuga(run, path, system.name, events)
