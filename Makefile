@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-fast bench fmus clean
+.PHONY: demo test test-fast bench fmus docs clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -31,8 +31,13 @@ test-fast: $(STAMP)
 	@echo "every module but the slow tests: about 3 min on 2 cores"
 	$(TEST_ENV) $(BIN)/python -m pytest -q -m "not slow" --durations=5
 
+# the documentation site, warnings as errors (tests/test_docs.py builds it too)
+docs: $(STAMP)
+	$(BIN)/python -m sphinx -W --keep-going -q -b html docs build/docs/html
+	@echo "open build/docs/html/index.html"
+
 bench: fmus
 	for script in bench/bench_*.py; do $(BIN)/python $$script || exit 1; done
 
 clean:
-	rm -rf $(VENV) results build/fmus build/fmus3 build/systems
+	rm -rf $(VENV) results build/fmus build/fmus3 build/systems build/docs docs/_generated
