@@ -1,11 +1,13 @@
 """The docs site's generated pages, written into docs/_generated/ before Sphinx reads the
 sources (conf.py calls `write`): one page per component from its declarations
 (`seacosim.component_docs`, the text each FMU carries as documentation/index.html) with the
-plot of its reference result, and the CLI reference from the command's own parser."""
+plot of its reference result, the CLI reference from the command's own parser, and the DCP
+wire protocol's PDU tables from the codec."""
 
 import argparse
 import csv
 import os
+import re
 from pathlib import Path
 
 GENERATED = Path(__file__).with_name("_generated")
@@ -81,9 +83,28 @@ def component_pages():
     return pages
 
 
+def wire_protocol():
+    """Markdown tables of every DCP PDU's fields with their byte offsets and types, and of the
+    states, from the codec's own tables (orchestration/dcp.py)."""
+    import struct
+
+    from seacosim.orchestration.dcp import LAYOUTS, State
+
+    types = {"B": "uint8", "H": "uint16", "I": "uint32", "Q": "uint64", "q": "int64", "16s": "uint8[16]"}
+    rows = ["| type id | PDU | fields (byte offset: name type) | payload |", "|---|---|---|---|"]
+    for pdu, (fmt, names, payload) in sorted(LAYOUTS.items()):
+        codes, offset, fields = re.findall(r"\d*[a-zA-Z]", fmt[1:]), 0, []
+        for code, name in zip(codes, names):
+            fields.append(f"{offset}: {name} {types[code]}")
+            offset += struct.calcsize("<" + code)
+        rows.append(f"| 0x{pdu.value:02X} | {pdu.name} | {'; '.join(fields)} | {'follows' if payload else '-'} |")
+    states = ["| state id | state |", "|---|---|"] + [f"| 0x{s.value:02X} | {s.name} |" for s in State]
+    return "\n".join(rows + ["", "The slave's states (`state_id`):", ""] + states) + "\n"
+
+
 def write():
     GENERATED.mkdir(exist_ok=True)
-    files = {"cli-reference.md": cli_reference(), **component_pages()}
+    files = {"cli-reference.md": cli_reference(), "wire-protocol.md": wire_protocol(), **component_pages()}
     for file, text in files.items():
         path = GENERATED / file
         if not path.is_file() or path.read_text() != text:  # unchanged files keep Sphinx's cache

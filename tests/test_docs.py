@@ -40,9 +40,12 @@ def test_the_docs_build_with_no_warning(tmp_path):
                           capture_output=True, text=True, timeout=600)
     assert done.returncode == 0 and not done.stderr.strip(), done.stderr[-3000:]
     html = (tmp_path / "html")
-    for page in ("index", "_generated/MedusaPlant", "_generated/cli-reference", "tutorials/hil-endpoint", "api"):
+    for page in ("index", "_generated/MedusaPlant", "_generated/cli-reference", "tutorials/hil-endpoint", "api",
+                 "guide/hil-dcp"):
         assert (html / f"{page}.html").is_file(), page
     assert "failed_thruster" in (html / "_generated" / "MedusaPlant.html").read_text()
+    assert "seacosim hil" in (html / "_generated" / "cli-reference.html").read_text()
+    assert "STC_do_step" in (html / "guide" / "hil-dcp.html").read_text()
 
 
 @pytest.mark.slow
