@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/seacosim demo --output results
 
-# SELF_CONTAINED=1: FMUs that carry their own Python and packages (README, Self-contained FMUs)
+# SELF_CONTAINED=1: FMUs that carry their own Python and packages (docs/guide/fmus.md, Self-contained FMUs)
 fmus: $(STAMP)
 	$(BIN)/seacosim build $(if $(SELF_CONTAINED),--self-contained)
 
@@ -26,7 +26,7 @@ test: $(STAMP)
 	@echo "the whole suite: about 14 min on 2 cores (make test-fast: about 3 min)"
 	$(TEST_ENV) $(BIN)/python -m pytest -q --durations=5
 
-# every module, the slow tests left out (README: Two commands)
+# every module, the slow tests left out (docs/getting-started.md)
 test-fast: $(STAMP)
 	@echo "every module but the slow tests: about 3 min on 2 cores"
 	$(TEST_ENV) $(BIN)/python -m pytest -q -m "not slow" --durations=5

@@ -4,7 +4,7 @@ to put a controller in the loop of
 
     python dcp_endpoint.py HOST PORT     (PORT 0: a free one; the address is printed)
 
-It speaks DCP 1.0 over UDP (README, "HIL runs"), in NRT (a step per STC_do_step) and SRT (a step
+It speaks DCP 1.0 over UDP (docs/guide/hil-dcp.md), in NRT (a step per STC_do_step) and SRT (a step
 per time resolution on its own clock), and takes what the slave description next to it
 declares: inputs x, y, psi (value references 1-3), outputs a_port, a_starboard (4, 5). It is a
 sketch of the state machine a master drives, not all of it: every request gets RSP_ack and the

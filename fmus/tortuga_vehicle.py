@@ -2,7 +2,7 @@
 velocity controller take their values from. The paper gives none of these numbers. The geometry,
 the sway damping, the interaction and the reading of eq. 9 are identified from paper 2's tables
 by `seacosim tortuga-identify` (best reading: the paper's gain with eq. 9's rho as printed),
-from the starting point MODEL-NOTES records; the residuals are in the root README. They are not
+from the starting point docs/guide/tortuga.md records; the residuals are in docs/guide/tortuga.md. They are not
 measured data. Thrust, surge and yaw damping and the masses are assumptions."""
 
 from typing import NamedTuple, get_type_hints

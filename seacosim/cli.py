@@ -595,7 +595,7 @@ def _add_run(sub):
     run.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
     run.add_argument("--fmus", default=DEFAULT_FMUS, help=FMUS_HELP)
-    run.add_argument("--scenario", help="scenario file (YAML or JSON): time-stamped events, see the README")
+    run.add_argument("--scenario", help="scenario file (YAML or JSON): time-stamped events, see docs/guide/scenarios.md")
     run.set_defaults(func=cmd_run)
 
 

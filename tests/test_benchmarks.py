@@ -1,4 +1,4 @@
-"""The benchmarks in bench/ still import against the package (their figures are in the README;
+"""The benchmarks in bench/ still import against the package (their figures are in docs/benchmarks.md;
 running them is `make bench`, not a test)."""
 
 import runpy

@@ -16,7 +16,7 @@ Errata and gaps relied on (MODEL-NOTES, paper 2, item 3):
   (with D_u = D_v; eq. 9 as printed fits neither table), see `manoeuvrability`;
 - G_m uses |sum_i At_i sin(alpha_i - beta_d)| in its transverse constraint.
 
-The paper gives no Tortuga data: every number in TortugaParams (`fmus/tortuga_vehicle.py`) is an assumption (README).
+The paper gives no Tortuga data: every number in TortugaParams (`fmus/tortuga_vehicle.py`) is an assumption (docs/guide/tortuga.md).
 Angles in rad, forces in N, lengths in m. Functions take floats or numpy arrays (broadcast over
 configurations: the last axis of `alpha` is the thruster index).
 """
