@@ -12,6 +12,8 @@ MIN_SPAN = 1.0  # m: a track that stands still still gets a panel of this size
 MIN_RATIO = 0.4  # the shorter span of a track panel, at least this fraction of the longer
 LABELLED_TIMES = 20  # a scenario's first event times that get a number and a line in the key
 EVENT_STYLE = {"color": "0.35", "ls": ":", "lw": 1.0}
+NUMBER_STYLE = {"fontsize": 7, "color": "0.25", "bbox": {"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
+                                                         "alpha": 0.8}}  # an event's number, legible over a curve
 
 
 def save(fig, path, dpi=120):
@@ -62,7 +64,7 @@ def mark_events(axes, times):
         ax.vlines(t, 0, 1, transform=ax.get_xaxis_transform(), zorder=1, **EVENT_STYLE)
         for k, time in enumerate(t[:LABELLED_TIMES], start=1):
             ax.annotate(str(k), (time, 1), xycoords=ax.get_xaxis_transform(), xytext=(2, -2),
-                        textcoords="offset points", ha="left", va="top", fontsize=7, color="0.25")
+                        textcoords="offset points", ha="left", va="top", **NUMBER_STYLE)
 
 
 def mark_events_on_track(ax, times, t, x, y):
@@ -70,7 +72,7 @@ def mark_events_on_track(ax, times, t, x, y):
     for k, (time, _) in enumerate(times[:LABELLED_TIMES], start=1):
         i = min(int(np.searchsorted(t, time - 1e-9)), len(t) - 1)
         ax.plot(x[i], y[i], "o", mfc="none", mec="0.25", ms=7, zorder=4)
-        ax.annotate(str(k), (x[i], y[i]), xytext=(5, 5), textcoords="offset points", fontsize=7, color="0.25")
+        ax.annotate(str(k), (x[i], y[i]), xytext=(5, 5), textcoords="offset points", **NUMBER_STYLE)
 
 
 def event_key(fig, times):
