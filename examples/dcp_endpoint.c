@@ -9,7 +9,8 @@
  *
  * DCP 1.0 over UDP, NRT (a step per STC_do_step) and SRT (a step per time resolution on its own
  * clock). A sketch of the state machine a master drives: every request from the master gets
- * RSP_ack and the states it leads to, in order; PDUs are little-endian, type id first. */
+ * RSP_ack and the states it leads to, in order, and a repeated request (the same sequence id:
+ * the answer was lost) the same answer again; PDUs are little-endian, type id first. */
 #define _POSIX_C_SOURCE 200809L
 #include <arpa/inet.h>
 #include <math.h>
@@ -33,6 +34,9 @@ static double inputs[3] = {70.26, 70.26, 5.14}; /* x, y, psi before the first in
 static uint64_t input_vr[MAX_PORTS], output_vr[MAX_PORTS];
 static double period = 0.1, next_step = -1.0; /* next_step < 0: no clock running (NRT, or stopped) */
 static uint16_t out_seq = 0;
+/* the datagrams answering the last request, sent again unchanged if it comes again (its answer was lost) */
+static int last_seq = -1, n_kept = 0;
+static struct { uint8_t data[5 + 8 * MAX_PORTS]; size_t n; struct sockaddr_in to; } kept[8];
 
 static double now(void) {
     struct timespec t;
@@ -53,13 +57,22 @@ static void send_to(const struct sockaddr_in *to, const uint8_t *pdu, size_t n) 
     sendto(sock, pdu, n, 0, (const struct sockaddr *)to, sizeof *to);
 }
 
+static void send_kept(const struct sockaddr_in *to, const uint8_t *pdu, size_t n) { /* part of an answer */
+    send_to(to, pdu, n);
+    if (n_kept < 8) {
+        memcpy(kept[n_kept].data, pdu, n);
+        kept[n_kept].n = n, kept[n_kept].to = *to, n_kept++;
+    }
+}
+
 static void notify(int new_state) { /* NTF_state_changed: type, sender (slave id 1), state */
     uint8_t pdu[3] = {0xE0, 1, (uint8_t)new_state};
     state = new_state;
-    send_to(&master, pdu, sizeof pdu);
+    send_kept(&master, pdu, sizeof pdu);
 }
 
-static void send_outputs(void) { /* DAT_input_output: type, sequence id, data id 2, the values */
+/* DAT_input_output: type, sequence id, data id 2, the values; `keep`: as part of a request's answer */
+static void send_outputs(int keep) {
     uint8_t pdu[5 + 8 * MAX_PORTS];
     double values[2];
     uint16_t data_id = 2;
@@ -69,7 +82,7 @@ static void send_outputs(void) { /* DAT_input_output: type, sequence id, data id
     memcpy(pdu + 3, &data_id, 2);
     for (int pos = 0; pos < n_outputs; pos++)
         memcpy(pdu + 5 + 8 * pos, &values[output_vr[pos] - 4], 8);
-    send_to(&target, pdu, 5 + 8 * (size_t)n_outputs);
+    (keep ? send_kept : send_to)(&target, pdu, 5 + 8 * (size_t)n_outputs);
     out_seq++;
 }
 
@@ -93,9 +106,15 @@ static void handle(const uint8_t *pdu, size_t n, const struct sockaddr_in *sende
             return;
         master = *sender, have_master = 1, mode = pdu[21];
     }
+    if (seq == last_seq && kind != 0x01) { /* a repeat: its answer goes again, unchanged */
+        for (int k = 0; k < n_kept; k++)
+            send_to(&kept[k].to, kept[k].data, kept[k].n);
+        return;
+    }
+    last_seq = seq, n_kept = 0;
     uint8_t ack[4] = {0xB0, 0, 0, 1}; /* RSP_ack: type, the request's sequence id, sender */
     memcpy(ack + 1, &seq, 2);
-    send_to(sender, ack, sizeof ack);
+    send_kept(sender, ack, sizeof ack);
     switch (kind) {
     case 0x01: notify(CONFIGURATION); break;
     case 0x20: { /* CFG_time_res: numerator, denominator */
@@ -129,7 +148,7 @@ static void handle(const uint8_t *pdu, size_t n, const struct sockaddr_in *sende
     case 0x08: { /* STC_send_outputs */
         int initial = state == INITIALIZED;
         notify(initial ? SENDING_I : SENDING_D);
-        send_outputs();
+        send_outputs(1);
         notify(initial ? CONFIGURED : RUNNING);
         break;
     }
@@ -186,7 +205,7 @@ int main(int argc, char **argv) {
         while (next_step >= 0 && now() >= next_step) { /* SRT: the outputs once a period, on the clock */
             next_step += period;
             if (state == RUNNING)
-                send_outputs();
+                send_outputs(0);
         }
     }
 }

@@ -8,7 +8,8 @@ It speaks DCP 1.0 over UDP (docs/guide/hil-dcp.md), in NRT (a step per STC_do_st
 per time resolution on its own clock), and takes what the slave description next to it
 declares: inputs x, y, psi (value references 1-3), outputs a_port, a_starboard (4, 5). It is a
 sketch of the state machine a master drives, not all of it: every request gets RSP_ack and the
-state it leads to, in order; a full slave also refuses what its state does not allow
+state it leads to, in order, and a repeated request (the same sequence id: its answer was
+lost) the same answer again; a full slave also refuses what its state does not allow
 (`seacosim serve` does). Its inputs start at the start values the .dcpx declares (the plant's
 x0, y0, psi0 in the shipped systems) until the master sends any. Its law, a bearing-gated
 pulse of the one working thruster (the form of the paper's switching law, eqs. 35-36), is
@@ -43,16 +44,22 @@ class Slave:
         self.sock, self.state, self.master, self.mode = sock, ALIVE, None, NRT
         self.inputs, self.order, self.outputs, self.target = list(START), {}, {}, None
         self.period, self.next_step, self.seq = 0.1, None, 0
+        self.last_seq, self.answer = None, []  # the last request's sequence id and the datagrams answering it
+
+    def send(self, datagram, address):
+        """Send, and keep it as part of the answer to the last request, for a repeat of it."""
+        self.sock.sendto(datagram, address)
+        self.answer.append((datagram, address))
 
     def notify(self, *states):
         for state in states:
             self.state = state
-            self.sock.sendto(bytes([0xE0, 1, state]), self.master)
+            self.send(bytes([0xE0, 1, state]), self.master)
 
-    def send_outputs(self):
+    def send_outputs(self, send):
         values = law(*self.inputs)
         payload = b"".join(struct.pack("<d", values[OUTPUT_VRS.index(self.outputs[p])]) for p in range(len(self.outputs)))
-        self.sock.sendto(struct.pack("<BHH", 0xF0, self.seq, 2) + payload, self.target)
+        send(struct.pack("<BHH", 0xF0, self.seq, 2) + payload, self.target)
         self.seq = (self.seq + 1) % 65536
 
     def handle(self, pdu, sender):
@@ -68,7 +75,12 @@ class Slave:
             if len(pdu) != 24 or pdu[5:21] != UUID:
                 return
             self.master, self.mode = sender, pdu[21]
-        self.sock.sendto(struct.pack("<BHB", 0xB0, seq, 1), sender)  # RSP_ack
+        if seq == self.last_seq and kind != 0x01:  # a repeat: its answer was lost, so it goes again, unchanged
+            for datagram, address in self.answer:
+                self.sock.sendto(datagram, address)
+            return
+        self.last_seq, self.answer = seq, []
+        self.send(struct.pack("<BHB", 0xB0, seq, 1), sender)  # RSP_ack
         if kind == 0x01:
             self.notify(CONFIGURATION)
         elif kind == 0x20:  # CFG_time_res
@@ -92,7 +104,7 @@ class Slave:
         elif kind == 0x08:  # STC_send_outputs
             initial = self.state == INITIALIZED
             self.notify(SENDING_I if initial else SENDING_D)
-            self.send_outputs()
+            self.send_outputs(self.send)
             self.notify(CONFIGURED if initial else RUNNING)
         elif kind == 0x06:  # STC_run: its start time in Unix seconds (SRT)
             (start,) = struct.unpack_from("<q", pdu, 5)
@@ -112,8 +124,8 @@ class Slave:
         """SRT: the outputs once a period, on the clock."""
         while self.next_step is not None and time.monotonic() >= self.next_step:
             self.next_step += self.period
-            if self.state == RUNNING:
-                self.send_outputs()
+            if self.state == RUNNING:  # no request's answer: not kept for a repeat
+                self.send_outputs(self.sock.sendto)
 
 
 def main(host, port):

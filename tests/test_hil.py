@@ -406,7 +406,7 @@ def test_hard_real_time_ends_the_run_at_the_first_step_without_its_answer(contro
 
 @pytest.mark.parametrize("mode, factor, stop", [("nrt", 100.0, 300.0), ("srt", 1.0, 5.0)])
 def test_reference_endpoint_in_plain_python_runs_as_the_controller(fmu_dir, mode, factor, stop):
-    """examples/dcp_endpoint.py, a DCP slave in 136 lines of standard library, with its .dcpx:
+    """examples/dcp_endpoint.py, a DCP slave in plain standard-library Python, with its .dcpx:
     in NRT, and in SRT on its own clock, its command of t_i is its law of the plant outputs of
     t_(i-1), one step late as in Jacobi."""
     client = Served([sys.executable, str(EXAMPLES / "dcp_endpoint.py"), "127.0.0.1", "0"])
@@ -470,6 +470,47 @@ def test_reference_endpoint_homes_the_vehicle_from_the_systems_start_values(fmu_
     distance = np.hypot(data[:, columns.index("Plant.x")], data[:, columns.index("Plant.y")])
     assert distance[0] > 90.0 and distance[-1] <= 5.0
     assert np.all(data[:, columns.index("Plant.a_starboard_applied")] == 0.0)
+
+
+def test_reference_endpoint_answers_a_repeated_request_with_the_same_datagrams(monkeypatch):
+    """A request the master sends again (its answer came too late) gets the answer it got,
+    unchanged: answered afresh, its outputs would carry the next sequence id and the master,
+    which takes only the output it asked for, would stay one answer behind (every later
+    answer refused: a loaded machine's run stayed in fail-safe from its first late step)."""
+    import socket
+
+    from seacosim.orchestration import dcp
+    from seacosim.orchestration.dcp import PduType as T, State as S
+
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    import dcp_endpoint
+
+    master, slave_sock = (socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(2))
+    for s in (master, slave_sock):
+        s.bind(("127.0.0.1", 0))
+        s.settimeout(1.0)
+    slave, here = dcp_endpoint.Slave(slave_sock), master.getsockname()
+
+    def request(type_id, seq, **fields):  # the datagrams of the answer, in order
+        slave.handle(dcp.encode(dcp.pdu(type_id, pdu_seq_id=seq, receiver=1, **fields)), here)
+        master.settimeout(0.05)
+        answer = []
+        while True:
+            try:
+                answer.append(master.recv(65536))
+            except TimeoutError:
+                return answer
+
+    request(T.STC_register, 1, state_id=S.ALIVE, slave_uuid=dcp_endpoint.UUID, op_mode=dcp.OpMode.NRT,
+            major_version=1, minor_version=0)
+    request(T.CFG_output, 2, data_id=2, pos=0, source_vr=4)
+    request(T.CFG_target_network_information, 3, data_id=2, transport_protocol=0, port=here[1], ip_address=0)
+    first = request(T.STC_send_outputs, 4, state_id=S.COMPUTED)
+    again = request(T.STC_send_outputs, 4, state_id=S.COMPUTED)
+    outputs = [dcp.decode(d) for d in first if dcp.decode(d).type == T.DAT_input_output]
+    assert len(outputs) == 1 and again == first  # the same datagrams, the output's sequence id too
+    after = [dcp.decode(d) for d in request(T.STC_send_outputs, 5, state_id=S.COMPUTED)]
+    assert [p.pdu_seq_id for p in after if p.type == T.DAT_input_output] == [outputs[0].pdu_seq_id + 1]
 
 
 @pytest.mark.parametrize("argv, message", [
