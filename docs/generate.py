@@ -33,8 +33,15 @@ def cli_reference():
     return "\n".join(parts)
 
 
-def reference_plot(name, csv_path, png):
-    """The component's reference result (<Name>_ref.csv): each column against the first."""
+def _label(column, units):
+    """A CSV column with the unit of the port it shows (a_port_lambda_0.05: a_port's)."""
+    unit = next((u for port, u in units.items() if column == port or column.startswith(port + "_")), None)
+    return f"{column} ({unit})" if unit else column
+
+
+def reference_plot(name, csv_path, png, units):
+    """The component's reference result (<Name>_ref.csv): each column against the first,
+    labelled with its port's unit (`units`: {port: unit})."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -52,10 +59,10 @@ def reference_plot(name, csv_path, png):
             ax.set_visible(False)
             continue
         ax.plot(columns[0], columns[k + 1], lw=1.2)
-        ax.set_title(header[k + 1], fontsize=9)
+        ax.set_title(_label(header[k + 1], units), fontsize=9)
         ax.grid(alpha=0.3)
         if k >= count - wide:
-            ax.set_xlabel(header[0])
+            ax.set_xlabel(_label(header[0], units))
     fig.suptitle(f"{name}: reference result ({csv_path.name})", fontsize=10)
     fig.savefig(png, dpi=90)
     plt.close(fig)
@@ -67,6 +74,7 @@ def component_pages():
 
     from seacosim.component_docs import page
     from seacosim.components import COMPONENTS
+    from seacosim.port_tables import slave_class
 
     pages = {}
     for name, component in COMPONENTS.items():
@@ -75,7 +83,8 @@ def component_pages():
         folder = Path(importlib.import_module(component.package).__file__).parent
         reference = folder / f"{name}_ref.csv"
         if reference.is_file():
-            reference_plot(name, reference, GENERATED / f"{name}_ref.png")
+            units = {"time": "s", **{port.name: port.unit for port in slave_class(name).ports if port.unit}}
+            reference_plot(name, reference, GENERATED / f"{name}_ref.png", units)
             text += f"\n## Reference result\n\n![{name}'s reference result]({name}_ref.png)\n"
         if importlib.util.find_spec(model) is not None:
             text += f"\n## Equations (`model.py`)\n\n```{{eval-rst}}\n.. automodule:: {model}\n   :members:\n```\n"
