@@ -10,7 +10,7 @@ import html
 from markdown_it import MarkdownIt
 
 from seacosim.components import COMPONENTS
-from seacosim.port_tables import readme, slave_class, with_port_table
+from seacosim.port_tables import port_table, readme, slave_class, with_port_table
 
 PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
 
@@ -24,7 +24,12 @@ def page(name):
     """The component's page in Markdown: its README with the ports table made from the
     declarations, then the default experiment and what a host needs."""
     component, slave = COMPONENTS[name], slave_class(name)
-    body = with_port_table(readme(name).read_text(), slave)
+    path = readme(name)
+    text = path.read_text() if path.is_file() else f"# {name}\n"
+    try:
+        body = with_port_table(text, slave)
+    except ValueError:  # a README without its table (yet): the table goes after its text
+        body = f"{text.rstrip()}\n\n{port_table(slave)}"
     title, _, rest = body.partition("\n")
     lines = [title, "", f"*{slave.description}*", rest.rstrip(), "",
              "## Default experiment", "", _experiment(slave.default_experiment) + ".", "",

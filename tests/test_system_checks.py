@@ -239,9 +239,9 @@ class WorkStarted(BaseException):
     """Raised where a command's work would begin (not an Exception: main() lets it through)."""
 
 
-# where each command's work begins: an FMU's instantiation (every co-simulation), the homing runs,
-# the LUT search, the GA, the Tortuga fit
-WORK = ["seacosim.orchestration.master.Instance", "seacosim.orchestration.hil.Instance",
+# where each command's work begins: an FMU's instantiation (every co-simulation, hil's local
+# components too: master.held), the homing runs, the LUT search, the GA, the Tortuga fit
+WORK = ["seacosim.orchestration.master.Instance",
         "seacosim.orchestration.homing.runs.simulate_one", "seacosim.orchestration.homing.batch.simulate_batch",
         "seacosim.controllers.tortuga_steering.lut_search.generate", "seacosim.orchestration.homing.design.optimise",
         "seacosim.orchestration.homing.design_all.design_all", "seacosim.orchestration.tortuga.identify.fit",
