@@ -118,11 +118,12 @@ class Session:
                                    f", not {' or '.join(s.name for s in states)}, after {self.timeout:g} s")
             self.receive(until=give_up, state=states)
 
-    def receive(self, until, answer_to=None, state=(), output=None, exact=False):
+    def receive(self, until, answer_to=None, state=(), output=None):
         """Take the slave's PDUs until `until` (monotonic), or until the answer to request
         `answer_to`, a notification of one of `state`, or an output PDU with sequence id
-        `output` or newer (`exact`: that one, as NRT's answers come in order; a PDU ahead of it
-        is no answer of this slave's). Everything else received is noted on the way."""
+        `output` or newer (newer: a slave that answered a repeated STC_send_outputs afresh has
+        counted on; the socket takes the slave's datagrams only). Everything else received is
+        noted on the way."""
         late = 0
         while late < BACKLOG:  # past `until`, what has come is still read: a master that does not wait sees it
             late += time.monotonic() >= until
@@ -151,9 +152,6 @@ class Session:
                 ahead = None if self.newest is None else (pdu.pdu_seq_id - self.newest[0]) % 65536
                 if ahead is not None and not 0 < ahead < 32768:
                     self.stats["stale"] += 1
-                    continue
-                if exact and output is not None and pdu.pdu_seq_id != output:
-                    self.stats["malformed"] += 1  # ahead of what it was asked for: not its answer
                     continue
                 self.newest = (pdu.pdu_seq_id, dcp.from_float64s(pdu.payload, len(self.outputs)))
                 self.received_outputs += 1

@@ -213,7 +213,7 @@ class RemoteInstance:
                 self.send_outputs = session.send_outputs()
                 self.phase = "sending"
             if self.phase == "sending":
-                if session.receive(until, output=self.expected_output, exact=True) is None:
+                if session.receive(until, output=self.expected_output) is None:
                     return None
                 self.phase = "answered"  # the slave goes back to RUNNING: the next request waits for that
             return session.newest[1]

@@ -513,6 +513,48 @@ def test_reference_endpoint_answers_a_repeated_request_with_the_same_datagrams(m
     assert [p.pdu_seq_id for p in after if p.type == T.DAT_input_output] == [outputs[0].pdu_seq_id + 1]
 
 
+def test_a_slave_that_answers_a_repeat_afresh_costs_the_master_one_step_not_the_run(fmu_dir, monkeypatch):
+    """A slave that answers a repeated STC_send_outputs with new outputs (the next sequence id:
+    DCP slaves written by hand do) once its first answer came too late: the master refuses the
+    output it did not ask for as this step's answer, but takes its sequence id as the slave's
+    newest, so the next request is answered in lockstep again (it stayed one behind, every
+    later answer refused: 7 of 16001 answers on a loaded machine)."""
+    import socket
+    import time
+
+    monkeypatch.syspath_prepend(str(EXAMPLES))
+    import dcp_endpoint
+
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    slave, steps = dcp_endpoint.Slave(sock), []
+
+    def serve():
+        while True:
+            try:
+                pdu, sender = sock.recvfrom(65536)
+            except OSError:
+                return
+            slave.last_seq = None  # every repeat answered afresh
+            if pdu[0] == 0x08 and len(steps) == 50:  # the 50th STC_send_outputs: answered late
+                time.sleep(0.3)
+            steps.append(pdu[0]) if pdu[0] == 0x08 else None
+            slave.handle(pdu, sender)
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        columns, rows, report = run_hil(
+            "medusa_fourier", remotes=[f"Controller=dcp+udp://127.0.0.1:{sock.getsockname()[1]}"], factor=100.0,
+            stop_time=30.0, mode="nrt", deadline=0.1, fmu_dir=fmu_dir,
+            descriptions=[f"Controller={EXAMPLES / 'dcp_endpoint.dcpx'}"])
+    finally:
+        sock.close()
+    link = report["links"]["Controller"]
+    assert link["held_steps"] > 0 and link["received"] >= len(rows) - 30  # a few steps held, not the run
+    received = [row[columns.index("Controller.link.received")] for row in rows]
+    assert all(received[-100:])  # in lockstep again to the end
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--remote", "Controller=tcp://127.0.0.1:1"], "--remote Controller=tcp://127.0.0.1:1: address"),
     (["--remote", "Controller=dcp+udp://127.0.0.1:99999"], "is not dcp+udp://HOST:PORT"),
