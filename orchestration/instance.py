@@ -7,6 +7,7 @@ that says an FMU's errors itself (the master: in the RunError of the call they b
 holds its instances' Error and Fatal lines (`hold_errors`), so that the user reads each once;
 the lines no RunError takes are echoed after the step (`echo_errors`) or when it is freed."""
 
+import re
 import shutil
 import sys
 from ctypes import byref
@@ -22,11 +23,15 @@ from seacosim.orchestration.system import SystemFileError, value_type
 STATUS = {0: "OK", 1: "Warning", 2: "Discard", 3: "Error", 4: "Fatal", 5: "Pending"}
 
 
+_TAG = re.compile(r"^\[(?:" + "|".join(STATUS.values()) + r")\] ")
+
+
 class RunError(RuntimeError):
     def __init__(self, component, time, status, lines):
         word = STATUS.get(status, status)
-        detail = "; ".join(line.removeprefix(f"[{word}] ") for line in lines)  # the status is said once
-        super().__init__(f"FMU {component} failed at t = {time:g} s with status {word}: {detail or 'no message'}")
+        detail = "; ".join(_TAG.sub("", line) for line in lines)  # the status is said once, the call's
+        when = "" if "at t = " in detail else f" at t = {time:g} s"  # and the time, where the FMU gives it
+        super().__init__(f"FMU {component} failed{when} with status {word}: {detail or 'no message'}")
         self.component, self.time, self.status = component, time, status
 
 

@@ -193,7 +193,7 @@ def test_fmu_failure_midway_keeps_the_results_and_names_the_fmu(tmp_path, fmu_di
     # thrust 280 times the paper's: the Euler step diverges within a second. The FMU refuses
     # its non-finite state (doStep) or a non-finite feedthrough output (a read), or the master
     # the first non-finite output it reads
-    with pytest.raises(RunError, match=r"FMU (Plant|Power) failed at t = [0-9.]+ s with status "
+    with pytest.raises(RunError, match=r"FMU (Plant|Power) failed (at t = [0-9.]+ s )?with status "
                                        r"(Discard: .*non-finite|Error: .*the model gives a non-finite \w+ = (inf|nan|-inf)|"
                                        r"Error: .*output (Plant|Power)\.\w+ is (inf|nan|-inf))") \
             as error:
