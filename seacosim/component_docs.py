@@ -34,11 +34,15 @@ def page(name):
     lines = [title, "", f"*{slave.description}*", rest.rstrip(), "",
              "## Default experiment", "", _experiment(slave.default_experiment) + ".", "",
              "## What a host needs", "",
-             "- FMI 2.0 or FMI 3.0 co-simulation, one FMU per version (`build/fmus/`, `build/fmus3/`), binaries "
-             f"for Linux x86-64 ({PLATFORMS[2]}, {PLATFORMS[3]}).",
-             "- A Python 3.11 or newer with " + ", ".join(f"`{r}`" for r in component.requires) +
-             " (the FMU loads the host's libpython), or the FMU built with `seacosim build --self-contained`, which "
-             "carries its interpreter and packages. `resources/requirements.txt` in the FMU says which.",
+             "- FMI 2.0 or FMI 3.0 co-simulation (`seacosim build` makes one FMU of each version), for Linux x86-64: "
+             f"the {PLATFORMS[2]} and {PLATFORMS[3]} binaries are seacosim's loader, the only platform built and tested.",
+             "- Python 3.11 or newer with " + ", ".join(f"`{r}`" for r in component.requires) + ". A host that runs "
+             "Python itself (fmpy, libcosimpy) lends the FMU its own interpreter and packages. Any other host (a C "
+             "program, a tool without Python) makes the FMU load the libpython and use the interpreter recorded at "
+             "build time in `resources/loader.txt`, paths of the build machine: on another machine set "
+             "`SEACOSIM_LIBPYTHON` (a libpython3 shared library) and `SEACOSIM_PYTHON` (the interpreter whose "
+             "packages to use), or build it with `seacosim build --self-contained`, which carries its interpreter "
+             "and packages. `resources/requirements.txt` in the FMU says which kind it is.",
              "- Saving and restoring the FMU's state (get/set/serialize FMU state) is supported."]
     return "\n".join(lines) + "\n"
 
@@ -48,10 +52,20 @@ _STYLE = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 
           "code{background:#f3f3f3}")
 
 
+def reference_result(name):
+    """The component's reference result (<Name>_ref.csv in its folder), or None."""
+    path = readme(name).with_name(f"{name}_ref.csv")
+    return path if path.is_file() else None
+
+
 def fmu_index_html(name, fmi, requirements):
     """documentation/index.html of the FMU `name` of FMI version `fmi`: the page, with the
     FMU's own resources/requirements.txt (what this build needs of its host)."""
     markdown = MarkdownIt("commonmark").enable("table")
+    reference = f"{name}_ref.csv"
+    carried = f"<p>This FMU carries its reference result as <code>documentation/{reference}</code>.</p>\n" \
+        if reference_result(name) else ""
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(name)} "
-            f"(FMI {fmi}.0)</title><style>{_STYLE}</style></head><body>\n{markdown.render(page(name))}"
+            f"(FMI {fmi}.0)</title><style>{_STYLE}</style></head><body>\n"
+            f"<p>This file: the FMI {fmi}.0 build of {html.escape(name)}.</p>\n{markdown.render(page(name))}{carried}"
             f"<h2>This FMU's requirements.txt</h2>\n<pre>{html.escape(requirements)}</pre>\n</body></html>\n")

@@ -26,7 +26,8 @@ def port_table(slave_class):
         bounds = "" if port.min is None and port.max is None else \
             f"[{_number(port.min, port.integer)}, {_number(port.max, port.integer)}]"
         unit = "-" if port.integer or not port.unit else port.unit  # FMI gives Integer variables no unit
-        rows.append(f"| `{port.name}` | {kind} | {unit} | {start} | {bounds} | {port.description} |\n")
+        description = port.description.replace("|", r"\|")  # a bare | would end the table's cell
+        rows.append(f"| `{port.name}` | {kind} | {unit} | {start} | {bounds} | {description} |\n")
     return HEADER + "".join(rows)
 
 

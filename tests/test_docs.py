@@ -1,7 +1,7 @@
 """The documentation site builds with no warning, and every command of its tutorials runs as
 written: each ```console block's `$ ` lines, a page's blocks in one shell from an empty folder
 (the checkout's examples/ beside it), must succeed, and each output line a block shows must
-come out of it, in order."""
+come out of it, in order (a line `...` stands for lines the page leaves out)."""
 
 import os
 import re
@@ -64,7 +64,7 @@ def test_every_command_of_the_tutorial_runs_as_written(page, tmp_path):
     assert len(outputs) == len(blocks)
     for (commands, shown), output in zip(blocks, outputs):
         position = 0
-        for line in shown:  # each shown line, in order, within what the block printed
+        for line in (line for line in shown if line != "..."):  # each shown line in order; ...: some left out
             found = output.find(line, position)
             assert found >= 0, f"{page.name}: {commands} did not print {line!r} (after what came before)\n{output}"
             position = found + len(line)

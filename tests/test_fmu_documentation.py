@@ -4,6 +4,7 @@ experiment, and the host requirements of that very build."""
 
 import zipfile
 from html.parser import HTMLParser
+from xml.etree import ElementTree as ET
 
 import pytest
 
@@ -50,6 +51,12 @@ def _documentation(fmu):
         return archive.read("documentation/index.html").decode(), archive.read("resources/requirements.txt").decode()
 
 
+def _descriptions(fmu):
+    with zipfile.ZipFile(fmu) as archive:
+        root = ET.fromstring(archive.read("modelDescription.xml"))
+    return {v.get("name"): v.get("description") for v in root.iter("ScalarVariable")}
+
+
 @pytest.mark.parametrize("name", sorted(COMPONENTS))
 def test_the_fmus_documentation_lists_every_variable_as_its_model_description_declares_it(name, fmus):
     text, requirements = _documentation(fmus[name])
@@ -58,8 +65,9 @@ def test_the_fmus_documentation_lists_every_variable_as_its_model_description_de
     variables = declared(fmus[name])
     assert set(rows) == set(variables)
     for port, (causality, unit, low, high, start) in variables.items():
-        _, kind, shown_unit, shown_start, shown_range, _ = rows[port]
+        _, kind, shown_unit, shown_start, shown_range, description = rows[port]
         assert kind.split()[0] == causality
+        assert description == _descriptions(fmus[name])[port], port  # whole: a | in it ends no cell
         assert shown_unit == (unit or "-"), port
         assert _range(shown_range) == (low, high), port
         if causality != "output":  # a number as the table prints it, to 6 digits (%g)
@@ -67,6 +75,10 @@ def test_the_fmus_documentation_lists_every_variable_as_its_model_description_de
             assert shown == (pytest.approx(start, rel=5e-6) if isinstance(start, float) else start), port
     assert "Default experiment" in text and "stop 1600 s, communication step 0.1 s" in text
     assert requirements.splitlines()[-1] in text  # this build's own requirements.txt
+    assert "SEACOSIM_LIBPYTHON" in text and "SEACOSIM_PYTHON" in text  # how a host without Python finds one
+    with zipfile.ZipFile(fmus[name]) as archive:  # the reference result it names is in it
+        named = f"documentation/{name}_ref.csv"
+        assert (named in text) == (named in archive.namelist())
 
 
 def test_an_fmi3_fmu_carries_its_documentation_too(fmus3):
