@@ -467,19 +467,32 @@ def _add_real_time_os(parser):
                         help="lock the process's memory in RAM (mlockall), so no page fault waits on the disk")
 
 
+class _Help(argparse.HelpFormatter):
+    """Each option's default after its help, unless the help says it or there is none."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if text and "default" not in text and action.option_strings and \
+                action.default not in (None, False, [], argparse.SUPPRESS):
+            text += " (default %(default)s)"
+        return text
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse takes any argument that starts with '-' and is not one negative number for an
     option, so `--ic -86,-19,1.5708` failed; a list of numbers is a value here too. Subparsers
-    are made by this class as well."""
+    are made by this class as well, and say each option's default."""
 
     def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Help)
         super().__init__(*args, **kwargs)
         self._negative_number_matcher = re.compile(r"^-\.?\d[\d.eE+\-,]*$")
 
 
 def _add_simulate(sub):
     sim = sub.add_parser("simulate", help="one MEDUSA homing run from an initial condition")
-    sim.add_argument("--law", choices=("fourier", "switching"), required=True)
+    sim.add_argument("--law", choices=("fourier", "switching"), required=True,
+                     help="the homing law: the Fourier series of Table B.8 (with --lambda) or the switching law")
     sim.add_argument("--lambda", dest="lam", type=float, help="weighting factor: Table B.8 row (fourier); J_Tot weight")
     sim.add_argument("--ic", default="70.26,70.26,5.14", help="x,y,psi[,u,v,r] in m, rad, m/s, rad/s (default chi0w)")
     sim.add_argument("--tf", type=float, default=1600.0, help="final time T_f in s (default 1600)")
@@ -587,7 +600,9 @@ def _add_run(sub):
     run.add_argument("system", help="system file or folder, or the name of a shipped system")
     run.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE",
                      help="override a parameter (repeatable)")
-    run.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel")
+    run.add_argument("--algorithm", choices=("gauss-seidel", "jacobi"), default="gauss-seidel",
+                     help="the master's step: inputs resolved in dependency order (gauss-seidel) or all from the "
+                          "last step's outputs (jacobi)")
     run.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
     run.add_argument("--step-size", type=float, help="communication step in s (default: the SSD's OSP annotation)")
     run.add_argument("--output", help="result CSV (FMI cross-check format)")
@@ -617,7 +632,8 @@ def _add_hil(sub):
                      help="after a late step: run the steps due back to back (burst), or move the schedule on by "
                           "the periods missed (skip)")
     hil.add_argument("--scenario", help="scenario file: component events and the links' network faults")
-    hil.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE")
+    hil.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE",
+                     help="override a parameter of a local component (repeatable)")
     hil.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
     hil.add_argument("--output", help="result CSV (FMI cross-check format)")
     hil.add_argument("--deadline", type=float, help="s of wall time a remote answer may take before the last "
