@@ -604,8 +604,11 @@ def _add_run(sub):
                      help="the master's step: inputs resolved in dependency order (gauss-seidel) or all from the "
                           "last step's outputs (jacobi)")
     run.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
-    run.add_argument("--step-size", type=float, help="communication step in s (default: the SSD's OSP annotation)")
-    run.add_argument("--output", help="result CSV (FMI cross-check format)")
+    run.add_argument("--step-size", type=float,
+                     help="communication step in s (default: the step the SSD gives in its Open Simulation "
+                          "Platform annotation)")
+    run.add_argument("--output",
+                     help="result CSV: a time column, then one column per output (the FMI cross-check format)")
     run.add_argument("--plot", help="PNG of trajectory, command and distance to the recovery point")
     run.add_argument("--R-f", dest="R_f", type=float, default=5.0, help="radius of the recovery area in m")
     run.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
@@ -627,7 +630,9 @@ def _add_hil(sub):
                                                                 "at real time, nrt at any other factor)")
     hil.add_argument("--hard-real-time", action="store_true",
                      help="DCP HRT: a step without its answer by the deadline ends the run (exit 3)")
-    hil.add_argument("--step-size", type=float, help="communication step in s (default: the SSD's OSP annotation)")
+    hil.add_argument("--step-size", type=float,
+                     help="communication step in s (default: the step the SSD gives in its Open Simulation "
+                          "Platform annotation)")
     hil.add_argument("--catch-up", choices=("burst", "skip"), default="burst",
                      help="after a late step: run the steps due back to back (burst), or move the schedule on by "
                           "the periods missed (skip)")
@@ -635,7 +640,8 @@ def _add_hil(sub):
     hil.add_argument("--set", action="append", default=[], metavar="COMPONENT.PARAMETER=VALUE",
                      help="override a parameter of a local component (repeatable)")
     hil.add_argument("--stop-time", type=float, help="stop time in s (default: the SSD's DefaultExperiment)")
-    hil.add_argument("--output", help="result CSV (FMI cross-check format)")
+    hil.add_argument("--output",
+                     help="result CSV: a time column, then one column per output (the FMI cross-check format)")
     hil.add_argument("--deadline", type=float, help="s of wall time a remote answer may take before the last "
                                                     "value is held (default: one step period, at least 5 ms)")
     hil.add_argument("--plot", help="PNG of the run, as `run --plot` draws it")
