@@ -23,12 +23,12 @@ fmus: $(STAMP)
 TEST_ENV := SEACOSIM_COMPILED_CACHE=$(CURDIR)/build/fmus/.compiled
 
 test: $(STAMP)
-	@echo "the whole suite: about 14 min on 2 cores (make test-fast: about 3 min)"
+	@echo "the whole suite: about 15 min on 2 cores (make test-fast: about 4 min)"
 	$(TEST_ENV) $(BIN)/python -m pytest -q --durations=5
 
 # every module, the slow tests left out (docs/getting-started.md)
 test-fast: $(STAMP)
-	@echo "every module but the slow tests: about 3 min on 2 cores"
+	@echo "every module but the slow tests: about 4 min on 2 cores"
 	$(TEST_ENV) $(BIN)/python -m pytest -q -m "not slow" --durations=5
 
 # the documentation site, warnings as errors (tests/test_docs.py builds it too)
