@@ -42,10 +42,7 @@ def _label(column, units):
 def reference_plot(name, csv_path, png, units):
     """The component's reference result (<Name>_ref.csv): each column against the first,
     labelled with its port's unit (`units`: {port: unit})."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from seacosim.orchestration.figures import plt, save
 
     with open(csv_path, newline="") as f:
         header, *rows = list(csv.reader(f))
@@ -64,14 +61,14 @@ def reference_plot(name, csv_path, png, units):
         if k >= count - wide:
             ax.set_xlabel(_label(header[0], units))
     fig.suptitle(f"{name}: reference result ({csv_path.name})", fontsize=10)
-    fig.savefig(png, dpi=90)
-    plt.close(fig)
+    save(fig, png, dpi=90)
 
 
 def component_pages():
     """{file name: Markdown} of every component's page, and its reference plot written."""
     import importlib
 
+    from seacosim import reference_results
     from seacosim.component_docs import page
     from seacosim.components import COMPONENTS
     from seacosim.port_tables import slave_class
@@ -80,8 +77,7 @@ def component_pages():
     for name, component in COMPONENTS.items():
         text = page(name)
         model = f"{component.package}.model"
-        folder = Path(importlib.import_module(component.package).__file__).parent
-        reference = folder / f"{name}_ref.csv"
+        reference = reference_results.path(name)
         if reference.is_file():
             units = {"time": "s", **{port.name: port.unit for port in slave_class(name).ports if port.unit}}
             reference_plot(name, reference, GENERATED / f"{name}_ref.png", units)

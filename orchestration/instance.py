@@ -71,7 +71,6 @@ class Instance:
             shutil.rmtree(self.unzipdir, ignore_errors=True)
             call = "fmi3InstantiateCoSimulation" if fmi3 else "fmi2Instantiate"
             said = [line for line in self.log if line.startswith(("[Error]", "[Fatal]"))]  # the held ones, if held
-            self.held_errors.clear()
             raise RunError(self.name, 0.0, 3, said or [f"{call} returned NULL"]) from None
 
     def record(self, status, text):

@@ -9,6 +9,7 @@ import html
 
 from markdown_it import MarkdownIt
 
+from seacosim import reference_results
 from seacosim.components import COMPONENTS
 from seacosim.port_tables import port_table, readme, slave_class, with_port_table
 
@@ -52,19 +53,13 @@ _STYLE = ("body{font-family:sans-serif;max-width:60em;margin:2em auto;padding:0 
           "code{background:#f3f3f3}")
 
 
-def reference_result(name):
-    """The component's reference result (<Name>_ref.csv in its folder), or None."""
-    path = readme(name).with_name(f"{name}_ref.csv")
-    return path if path.is_file() else None
-
-
 def fmu_index_html(name, fmi, requirements):
     """documentation/index.html of the FMU `name` of FMI version `fmi`: the page, with the
     FMU's own resources/requirements.txt (what this build needs of its host)."""
     markdown = MarkdownIt("commonmark").enable("table")
-    reference = f"{name}_ref.csv"
-    carried = f"<p>This FMU carries its reference result as <code>documentation/{reference}</code>.</p>\n" \
-        if reference_result(name) else ""
+    reference = reference_results.path(name)
+    carried = f"<p>This FMU carries its reference result as <code>documentation/{reference.name}</code>.</p>\n" \
+        if reference.is_file() else ""
     return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{html.escape(name)} "
             f"(FMI {fmi}.0)</title><style>{_STYLE}</style></head><body>\n"
             f"<p>This file: the FMI {fmi}.0 build of {html.escape(name)}.</p>\n{markdown.render(page(name))}{carried}"

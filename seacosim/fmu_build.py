@@ -41,7 +41,7 @@ import zlib
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
-from seacosim import ahead_of_time, runtime_bundle
+from seacosim import ahead_of_time, reference_results, runtime_bundle
 from seacosim.components import COMPONENTS
 from seacosim.fmu_folders import archive_member, built_fmu, fmi_version, output_folder
 
@@ -252,7 +252,7 @@ def _finish(fmu, slave_class, digest, component, slave_module, fmi, runtime=None
     # here, not at the top: the CLI reads this module's options at every start, and these import numpy
     from seacosim.model_description import complete_model_description
     from seacosim.connectors import terminals_xml
-    from seacosim.component_docs import fmu_index_html, reference_result
+    from seacosim.component_docs import fmu_index_html
 
     with zipfile.ZipFile(fmu) as archive:
         members = {info.filename: archive.read(info) for info in archive.infolist()}
@@ -276,8 +276,9 @@ def _finish(fmu, slave_class, digest, component, slave_module, fmi, runtime=None
     requirements = _requirements(component, runtime)
     members["resources/requirements.txt"] = requirements.encode()
     members["documentation/index.html"] = fmu_index_html(component.name, fmi, requirements).encode()
-    if reference_result(component.name):  # the file the page names
-        members[f"documentation/{component.name}_ref.csv"] = reference_result(component.name).read_bytes()
+    reference = reference_results.path(component.name)
+    if reference.is_file():  # the file the page names
+        members[f"documentation/{reference.name}"] = reference.read_bytes()
     members["resources/MANIFEST"] = "".join(
         f"{zlib.crc32(data):08x} {len(data)} {filename[len('resources/'):]}\n"
         for filename, data in sorted(members.items()) if filename.startswith("resources/")).encode()

@@ -64,7 +64,7 @@ def _commands(ax, run, label, color):
     sent = [side for side in SIDES if np.any(run[side[1]] != 0)] or list(SIDES)
     for name, a, working, ls in sent:
         ax.plot(t, run[a], lw=0.7, ls=ls, color=color)
-        failed = np.broadcast_to(run[working], t.shape) == 0
+        failed = _failed(run, working)
         if failed.any():
             _shade(ax, t, failed, color="0.88")
     ax.set_ylabel(f"{sent[0][0]}\ncommand (%)" if len(sent) == 1 else
@@ -86,13 +86,18 @@ def _shade(ax, t, samples, **style):
                     **style)
 
 
+def _failed(run, working):
+    """Per sample, whether the thruster of the 0/1 array (or constant) `working` has failed."""
+    return np.broadcast_to(run[working], run["time"].shape) == 0
+
+
 def _failures(run, sent):
     """'starboard failed from t = 0 s' for each thruster that fails during the run (shaded: a
     commanded one)."""
     t = run["time"]
     notes = []
     for name, _, working, _ in SIDES:
-        failed = np.broadcast_to(run[working], t.shape) == 0
+        failed = _failed(run, working)
         if failed.any():
             first, end = t[np.argmax(failed)], t[min(len(t) - np.argmax(failed[::-1]), len(t) - 1)]
             when = f"from t = {first:g} s" if failed[-1] else f"t = {first:g} to {end:g} s"
